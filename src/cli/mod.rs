@@ -1,0 +1,56 @@
+//! Command-line interface: argument parsing and output only; the work is done by the library.
+//!
+//! Exit codes: 0 success, 2 bad input or usage, 1 internal error.
+
+mod output;
+
+use clap::{Parser, Subcommand};
+pub use output::Output;
+
+/// Global options shared by every subcommand.
+#[derive(Debug, Clone, clap::Args)]
+pub struct Global {
+    /// No progress bars and no human summary (errors still go to stderr).
+    #[arg(long, short = 'q', global = true)]
+    pub quiet: bool,
+    /// Print the result as JSON on stdout (machine-readable).
+    #[arg(long, global = true)]
+    pub json: bool,
+}
+
+#[derive(Debug, Parser)]
+#[command(
+    name = "wellbim",
+    version,
+    about = "Turn laser scans of underground cable wells into georeferenced BIM/GIS assets",
+    long_about = None,
+    after_help = "Start with `wellbim demo`: it generates sample scans and runs the whole job on them.\n\
+                  Docs: docs/README.md in the source tree."
+)]
+struct Cli {
+    #[command(flatten)]
+    global: Global,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {}
+
+/// Parses the command line, runs the command and returns the process exit code.
+pub fn run() -> i32 {
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => {
+            let code = if e.use_stderr() { 2 } else { 0 };
+            let _ = e.print();
+            return code;
+        }
+    };
+    let out = Output::new(&cli.global);
+    let result: anyhow::Result<()> = match cli.command {};
+    match result {
+        Ok(()) => 0,
+        Err(e) => out.fail(&e),
+    }
+}

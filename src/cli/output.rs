@@ -1,0 +1,77 @@
+//! How commands talk to people and machines: a readable summary on stdout, or JSON with `--json`;
+//! progress and errors on stderr.
+
+use super::Global;
+use serde::Serialize;
+use wellbim::Progress;
+
+pub struct Output {
+    pub quiet: bool,
+    pub json: bool,
+}
+
+impl Output {
+    pub fn new(g: &Global) -> Self {
+        Output {
+            quiet: g.quiet,
+            json: g.json,
+        }
+    }
+
+    /// Progress bars for library calls (hidden with `--quiet`, `--json` or off a terminal).
+    pub fn progress(&self) -> Progress {
+        Progress::new(self.quiet || self.json)
+    }
+
+    /// Prints the result: `value` as pretty JSON with `--json`, else the human text (unless quiet).
+    pub fn emit<T: Serialize>(&self, value: &T, human: impl FnOnce() -> String) -> anyhow::Result<()> {
+        if self.json {
+            println!("{}", serde_json::to_string_pretty(value)?);
+        } else if !self.quiet {
+            let text = human();
+            print!("{text}");
+            if !text.ends_with('\n') {
+                println!();
+            }
+        }
+        Ok(())
+    }
+
+    /// A line of human information on stderr (suppressed by `--quiet` and `--json`).
+    pub fn note(&self, msg: &str) {
+        if !self.quiet && !self.json {
+            eprintln!("{msg}");
+        }
+    }
+
+    /// Reports an error on stderr and returns the exit code: 2 for the input's or the user's fault
+    /// (every library error but internal ones), 1 otherwise.
+    pub fn fail(&self, e: &anyhow::Error) -> i32 {
+        let code = match e.downcast_ref::<wellbim::Error>() {
+            Some(le) if le.is_input() => 2,
+            Some(_) => 1,
+            None => match e.downcast_ref::<UsageError>() {
+                Some(_) => 2,
+                None => 1,
+            },
+        };
+        let mut msg = format!("error: {e}");
+        for cause in e.chain().skip(1) {
+            let c = cause.to_string();
+            if !msg.contains(&c) {
+                msg.push_str(&format!(": {c}"));
+            }
+        }
+        if self.json {
+            let v = serde_json::json!({"error": format!("{e}"), "exit_code": code});
+            println!("{v}");
+        }
+        eprintln!("{msg}");
+        code
+    }
+}
+
+/// A usage problem found after parsing (conflicting options, ...): exit code 2.
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct UsageError(pub String);

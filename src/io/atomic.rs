@@ -1,0 +1,66 @@
+//! Writing files so that a reader never sees a partial one: write to a temporary file in the same
+//! directory, flush and sync it, then rename it over the target.
+
+use crate::error::{Error, Result};
+use std::io::{BufWriter, Write};
+use std::path::Path;
+
+/// Writes `path` atomically with the bytes produced by `write`. If `write` fails, the target is left
+/// as it was and the temporary file is removed.
+pub fn write_atomic<F>(path: &Path, write: F) -> Result<()>
+where
+    F: FnOnce(&mut dyn Write) -> Result<()>,
+{
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    if path.is_dir() {
+        return Err(Error::io(
+            path,
+            std::io::Error::new(
+                std::io::ErrorKind::IsADirectory,
+                "is a directory, expected a file path",
+            ),
+        ));
+    }
+    let tmp = tempfile::Builder::new()
+        .prefix(".wellbim-")
+        .suffix(".tmp")
+        .tempfile_in(dir)
+        .map_err(|e| Error::io(path, e))?;
+    {
+        let mut w = BufWriter::with_capacity(1 << 20, tmp.as_file());
+        write(&mut w)?;
+        w.flush().map_err(|e| Error::io(path, e))?;
+    }
+    tmp.as_file().sync_all().map_err(|e| Error::io(path, e))?;
+    tmp.persist(path).map_err(|e| Error::io(path, e.error))?;
+    Ok(())
+}
+
+/// Maps an `io::Error` from a writer to our error with the path.
+pub fn io_err(path: &Path) -> impl Fn(std::io::Error) -> Error + '_ {
+    move |e| Error::io(path, e)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn failed_write_leaves_old_file() {
+        let d = tempfile::tempdir().unwrap();
+        let p = d.path().join("a.txt");
+        std::fs::write(&p, b"good").unwrap();
+        let r = write_atomic(&p, |w| {
+            w.write_all(b"partial").unwrap();
+            Err(Error::Invalid("boom".into()))
+        });
+        assert!(r.is_err());
+        assert_eq!(std::fs::read(&p).unwrap(), b"good");
+        assert_eq!(std::fs::read_dir(d.path()).unwrap().count(), 1);
+        write_atomic(&p, |w| w.write_all(b"new").map_err(io_err(&p))).unwrap();
+        assert_eq!(std::fs::read(&p).unwrap(), b"new");
+    }
+}

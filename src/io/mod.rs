@@ -1,0 +1,3 @@
+//! Readers and writers of point-cloud files.
+
+pub mod atomic;

@@ -1,0 +1,3 @@
+//! The reconstruction pipeline: read → clean → segment → contour → cables, with stage timings.
+
+pub mod types;

@@ -1,0 +1,3 @@
+//! Synthetic terrestrial-laser scans of cable wells with exact ground truth.
+
+pub mod truth;
