@@ -39,6 +39,38 @@ where
     Ok(())
 }
 
+/// Like [`write_atomic`] for writers that need to seek (LAS, LAZ, E57 rewrite their headers at the
+/// end): `write` gets an owned handle on the temporary file, which it may wrap, seek in and drop.
+/// The file is synced and renamed over `path` only when `write` succeeds.
+pub fn write_atomic_file<F>(path: &Path, write: F) -> Result<()>
+where
+    F: FnOnce(std::fs::File) -> Result<()>,
+{
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    if path.is_dir() {
+        return Err(Error::io(
+            path,
+            std::io::Error::new(
+                std::io::ErrorKind::IsADirectory,
+                "is a directory, expected a file path",
+            ),
+        ));
+    }
+    let tmp = tempfile::Builder::new()
+        .prefix(".wellbim-")
+        .suffix(".tmp")
+        .tempfile_in(dir)
+        .map_err(|e| Error::io(path, e))?;
+    let handle = tmp.as_file().try_clone().map_err(|e| Error::io(path, e))?;
+    write(handle)?;
+    tmp.as_file().sync_all().map_err(|e| Error::io(path, e))?;
+    tmp.persist(path).map_err(|e| Error::io(path, e.error))?;
+    Ok(())
+}
+
 /// Maps an `io::Error` from a writer to our error with the path.
 pub fn io_err(path: &Path) -> impl Fn(std::io::Error) -> Error + '_ {
     move |e| Error::io(path, e)
