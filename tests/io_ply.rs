@@ -1,5 +1,7 @@
 //! PLY reader/writer: round trip, ascii / big-endian / float variants, extra properties, bad input.
 
+#![allow(clippy::needless_range_loop)]
+
 use std::path::Path;
 use wellbim::io::{read, write_ply, Format, ReadOptions};
 use wellbim::{Error, PointCloud, Position};

@@ -2,6 +2,7 @@
 //!
 //! Exit codes: 0 success, 2 bad input or usage, 1 internal error.
 
+mod info;
 mod output;
 
 use clap::{Parser, Subcommand};
@@ -35,7 +36,10 @@ struct Cli {
 }
 
 #[derive(Debug, Subcommand)]
-enum Command {}
+enum Command {
+    /// Show what a point-cloud file holds: format, points, bounds, attributes, scans, density.
+    Info(info::Args),
+}
 
 /// Parses the command line, runs the command and returns the process exit code.
 pub fn run() -> i32 {
@@ -48,7 +52,9 @@ pub fn run() -> i32 {
         }
     };
     let out = Output::new(&cli.global);
-    let result: anyhow::Result<()> = match cli.command {};
+    let result: anyhow::Result<()> = match cli.command {
+        Command::Info(a) => info::run(a, &out),
+    };
     match result {
         Ok(()) => 0,
         Err(e) => out.fail(&e),

@@ -32,6 +32,7 @@ impl Bounds {
         Some(b)
     }
 
+    #[allow(clippy::needless_range_loop)]
     pub fn extend(&mut self, p: &[f64; 3]) {
         for k in 0..3 {
             self.min[k] = self.min[k].min(p[k]);

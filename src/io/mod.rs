@@ -11,8 +11,15 @@
 //! the file can hold, whatever its header claims. See `docs/formats.md` for details per format.
 
 pub mod atomic;
+mod e57file;
+mod info;
+mod lasfile;
 mod ply;
+mod text;
 
+pub use e57file::write_e57;
+pub use info::{density, info, Density, Info, DENSITY_SAMPLE};
+pub use lasfile::{write_las, LasWriteOptions};
 pub use ply::write_ply;
 
 use crate::cloud::PointCloud;
@@ -278,13 +285,13 @@ pub fn read(path: &Path, opts: &ReadOptions) -> Result<Scan> {
     let mut header = serde_json::Map::new();
     let (cloud, scans) = match format {
         Format::Ply => (ply::read(path, opts, &mut header)?, Vec::new()),
-        other => {
-            return Err(Error::Invalid(format!(
-                "{}: reading {other} files lands in the next commit",
-                path.display()
-            )))
-        }
+        Format::Las | Format::Laz => (lasfile::read(path, opts, &mut header)?, Vec::new()),
+        Format::E57 => e57file::read(path, opts, &mut header)?,
+        Format::Pts => (text::read_pts(path, opts, &mut header)?, Vec::new()),
+        Format::Xyz => (text::read_xyz(path, opts, &mut header)?, Vec::new()),
     };
+    let mut cloud = cloud;
+    trim(&mut cloud);
     Ok(Scan {
         meta: ScanMeta {
             path: path.to_path_buf(),
@@ -299,6 +306,29 @@ pub fn read(path: &Path, opts: &ReadOptions) -> Result<Scan> {
 
 // ---------------------------------------------------------------------------------------------
 // Shared helpers of the readers.
+
+/// Gives back reserved capacity that a reader did not fill (more than 1/8 spare), so a cloud
+/// holds no more memory than its points need.
+fn trim(c: &mut PointCloud) {
+    fn t<T>(v: &mut Vec<T>) {
+        if v.capacity() > v.len() + v.len() / 8 + 64 {
+            v.shrink_to_fit();
+        }
+    }
+    t(&mut c.positions);
+    if let Some(v) = c.intensity.as_mut() {
+        t(v);
+    }
+    if let Some(v) = c.rgb.as_mut() {
+        t(v);
+    }
+    if let Some(v) = c.scan_id.as_mut() {
+        t(v);
+    }
+    for a in &mut c.extras {
+        t(&mut a.values);
+    }
+}
 
 /// Opens an input file with clear errors: missing file and directory → [`Error::Io`], empty file →
 /// [`Error::Format`]. Returns the file and its length.
