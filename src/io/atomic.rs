@@ -34,6 +34,7 @@ where
         write(&mut w)?;
         w.flush().map_err(|e| Error::io(path, e))?;
     }
+    set_final_permissions(tmp.as_file(), path)?;
     tmp.as_file().sync_all().map_err(|e| Error::io(path, e))?;
     tmp.persist(path).map_err(|e| Error::io(path, e.error))?;
     Ok(())
@@ -66,8 +67,28 @@ where
         .map_err(|e| Error::io(path, e))?;
     let handle = tmp.as_file().try_clone().map_err(|e| Error::io(path, e))?;
     write(handle)?;
+    set_final_permissions(tmp.as_file(), path)?;
     tmp.as_file().sync_all().map_err(|e| Error::io(path, e))?;
     tmp.persist(path).map_err(|e| Error::io(path, e.error))?;
+    Ok(())
+}
+
+/// Temporary files are created private (0600); give the result the permissions of the file it
+/// replaces, or the usual 0644 for a new one.
+fn set_final_permissions(tmp: &std::fs::File, path: &Path) -> Result<()> {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        let mode = std::fs::metadata(path)
+            .map(|m| m.permissions().mode() & 0o7777)
+            .unwrap_or(0o644);
+        tmp.set_permissions(std::fs::Permissions::from_mode(mode))
+            .map_err(|e| Error::io(path, e))?;
+    }
+    #[cfg(not(unix))]
+    {
+        let _ = (tmp, path);
+    }
     Ok(())
 }
 
@@ -94,5 +115,12 @@ mod tests {
         assert_eq!(std::fs::read_dir(d.path()).unwrap().count(), 1);
         write_atomic(&p, |w| w.write_all(b"new").map_err(io_err(&p))).unwrap();
         assert_eq!(std::fs::read(&p).unwrap(), b"new");
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::PermissionsExt;
+            let q = d.path().join("b.txt");
+            write_atomic_file(&q, |mut f| f.write_all(b"x").map_err(io_err(&q))).unwrap();
+            assert_eq!(std::fs::metadata(&q).unwrap().permissions().mode() & 0o777, 0o644);
+        }
     }
 }
