@@ -12,11 +12,13 @@
 pub mod cloud;
 pub mod db;
 pub mod error;
+pub mod filter;
 pub mod io;
 pub mod pipeline;
 pub mod progress;
 pub mod rng;
 pub mod sample;
+pub mod segment;
 pub mod types;
 
 pub use cloud::{Bounds, PointCloud};
