@@ -12,6 +12,7 @@
 pub mod cloud;
 pub mod db;
 pub mod error;
+pub mod eval;
 pub mod filter;
 pub mod io;
 pub mod pipeline;
