@@ -12,6 +12,7 @@
 pub mod cloud;
 pub mod db;
 pub mod error;
+pub mod georef;
 pub mod io;
 pub mod pipeline;
 pub mod progress;
