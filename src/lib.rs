@@ -14,6 +14,7 @@ pub mod db;
 pub mod error;
 pub mod eval;
 pub mod filter;
+pub mod georef;
 pub mod io;
 pub mod pipeline;
 pub mod progress;
