@@ -36,6 +36,13 @@ pub struct TruthCable {
     pub gaps: Vec<[f64; 2]>,
     /// Index of the arm the cable enters from and leaves to (into [`Truth::arms`]).
     pub arms: [usize; 2],
+    /// How the cable is carried: `floor` (lies on the floor), `rack` (rests on bracket arms) or
+    /// `hanging` (free span between its ducts).
+    #[serde(default)]
+    pub support: String,
+    /// Indices of cables this one lies against along its run (tangent bundle partners).
+    #[serde(default)]
+    pub touching: Vec<usize>,
 }
 
 /// An arm of the well: the direction a duct wall faces, at the arm's end wall.
