@@ -3,6 +3,7 @@
 //! Exit codes: 0 success, 2 bad input or usage, 1 internal error.
 
 mod output;
+mod sample;
 
 use clap::{Parser, Subcommand};
 pub use output::Output;
@@ -35,7 +36,10 @@ struct Cli {
 }
 
 #[derive(Debug, Subcommand)]
-enum Command {}
+enum Command {
+    /// Generate realistic synthetic scans of cable wells with exact ground truth.
+    Sample(sample::SampleArgs),
+}
 
 /// Parses the command line, runs the command and returns the process exit code.
 pub fn run() -> i32 {
@@ -48,7 +52,9 @@ pub fn run() -> i32 {
         }
     };
     let out = Output::new(&cli.global);
-    let result: anyhow::Result<()> = match cli.command {};
+    let result: anyhow::Result<()> = match cli.command {
+        Command::Sample(a) => sample::run(a, &out),
+    };
     match result {
         Ok(()) => 0,
         Err(e) => out.fail(&e),

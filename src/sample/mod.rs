@@ -19,11 +19,14 @@ pub use truth::{label, Truth, TruthArm, TruthCable, TruthStation, TRUTH_SCHEMA};
 
 use crate::cloud::PointCloud;
 use crate::error::{Error, Result};
+use crate::io::atomic::{io_err, write_atomic};
+use crate::io::Format;
 use crate::rng::Rng;
 use crate::types::{Neck, WellKind};
 use design::Design;
 use geom::{V2, V3};
 use scene::{Prim, Scene, Shape, Shell};
+use std::path::{Path, PathBuf};
 
 /// Which imperfections of a real scan to simulate (all on by default).
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -364,4 +367,39 @@ pub fn generate(opts: &SampleOptions) -> Result<Sample> {
         label_counts: counts,
     };
     Ok(Sample { cloud, truth })
+}
+
+/// Writes `DIR/NAME.<ext>` (the scan, in `format`) and `DIR/NAME.truth.json`, creating `dir` if
+/// needed; both atomically. Returns the paths written (scan first).
+pub fn write_sample(dir: &Path, sample: &Sample, format: Format) -> Result<Vec<PathBuf>> {
+    if dir.exists() && !dir.is_dir() {
+        return Err(Error::io(
+            dir,
+            std::io::Error::new(
+                std::io::ErrorKind::NotADirectory,
+                "output path exists and is not a directory",
+            ),
+        ));
+    }
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+    let name = &sample.truth.name;
+    let scan_path = dir.join(format!("{name}.{}", format.name()));
+    match format {
+        Format::Ply => crate::io::write_ply(&scan_path, &sample.cloud)?,
+        other => {
+            return Err(Error::Invalid(format!(
+                "wellbim sample writes ply (las and e57 come with their writers); `{}` is not \
+                 available",
+                other.name()
+            )))
+        }
+    }
+    let truth_path = dir.join(format!("{name}.truth.json"));
+    let json =
+        serde_json::to_vec_pretty(&sample.truth).map_err(|e| Error::Internal(format!("truth JSON: {e}")))?;
+    write_atomic(&truth_path, |w| {
+        w.write_all(&json).map_err(io_err(&truth_path))?;
+        w.write_all(b"\n").map_err(io_err(&truth_path))
+    })?;
+    Ok(vec![scan_path, truth_path])
 }
