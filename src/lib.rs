@@ -10,6 +10,7 @@
 //! [`sample`] makes synthetic scans with exact ground truth.
 
 pub mod cloud;
+pub mod contour;
 pub mod db;
 pub mod error;
 pub mod io;

@@ -1,0 +1,299 @@
+//! Least-squares primitives: total-least-squares lines, geometric circles, and fillet arcs
+//! constrained tangent to two lines.
+
+/// An infinite line through `p` with unit direction `d`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Line {
+    pub p: [f64; 2],
+    pub d: [f64; 2],
+}
+
+impl Line {
+    /// Signed distance of `q` (positive on the left of `d`).
+    pub fn side(&self, q: [f64; 2]) -> f64 {
+        cross(self.d, sub(q, self.p))
+    }
+    /// Position of the foot of `q` along `d`.
+    pub fn at(&self, q: [f64; 2]) -> f64 {
+        dot(self.d, sub(q, self.p))
+    }
+    pub fn point(&self, t: f64) -> [f64; 2] {
+        [self.p[0] + t * self.d[0], self.p[1] + t * self.d[1]]
+    }
+    pub fn foot(&self, q: [f64; 2]) -> [f64; 2] {
+        self.point(self.at(q))
+    }
+    /// Left normal.
+    pub fn normal(&self) -> [f64; 2] {
+        [-self.d[1], self.d[0]]
+    }
+    /// Intersection with another line, `None` when (nearly) parallel.
+    pub fn intersect(&self, o: &Line, min_sin: f64) -> Option<[f64; 2]> {
+        let den = cross(self.d, o.d);
+        if den.abs() < min_sin {
+            return None;
+        }
+        let t = cross(sub(o.p, self.p), o.d) / den;
+        Some(self.point(t))
+    }
+}
+
+pub(crate) fn sub(a: [f64; 2], b: [f64; 2]) -> [f64; 2] {
+    [a[0] - b[0], a[1] - b[1]]
+}
+pub(crate) fn dot(a: [f64; 2], b: [f64; 2]) -> f64 {
+    a[0] * b[0] + a[1] * b[1]
+}
+pub(crate) fn cross(a: [f64; 2], b: [f64; 2]) -> f64 {
+    a[0] * b[1] - a[1] * b[0]
+}
+pub(crate) fn norm(a: [f64; 2]) -> f64 {
+    a[0].hypot(a[1])
+}
+
+/// Fit quality: root mean square and largest absolute residual.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Quality {
+    pub rms: f64,
+    pub max: f64,
+}
+
+fn quality(res: impl Iterator<Item = f64>) -> Quality {
+    let (mut s, mut m, mut n) = (0.0, 0.0f64, 0usize);
+    for r in res {
+        s += r * r;
+        m = m.max(r.abs());
+        n += 1;
+    }
+    Quality {
+        rms: if n > 0 { (s / n as f64).sqrt() } else { 0.0 },
+        max: m,
+    }
+}
+
+/// Total least squares line (principal axis of the points), oriented along `hint` when given.
+pub(crate) fn fit_line(pts: &[[f64; 2]], hint: Option<[f64; 2]>) -> Option<(Line, Quality)> {
+    if pts.len() < 2 {
+        return None;
+    }
+    let n = pts.len() as f64;
+    let (mut mx, mut my) = (0.0, 0.0);
+    for p in pts {
+        mx += p[0];
+        my += p[1];
+    }
+    mx /= n;
+    my /= n;
+    let (mut xx, mut xy, mut yy) = (0.0, 0.0, 0.0);
+    for p in pts {
+        let (dx, dy) = (p[0] - mx, p[1] - my);
+        xx += dx * dx;
+        xy += dx * dy;
+        yy += dy * dy;
+    }
+    if xx + yy <= 0.0 {
+        return None;
+    }
+    let theta = 0.5 * (2.0 * xy).atan2(xx - yy);
+    let mut d = [theta.cos(), theta.sin()];
+    let hint = hint.unwrap_or(sub(pts[pts.len() - 1], pts[0]));
+    if dot(d, hint) < 0.0 {
+        d = [-d[0], -d[1]];
+    }
+    let line = Line { p: [mx, my], d };
+    let q = quality(pts.iter().map(|p| line.side(*p)));
+    Some((line, q))
+}
+
+/// Median absolute value.
+fn mad(v: &mut [f64]) -> f64 {
+    if v.is_empty() {
+        return 0.0;
+    }
+    for x in v.iter_mut() {
+        *x = x.abs();
+    }
+    let k = v.len() / 2;
+    let (_, m, _) = v.select_nth_unstable_by(k, |a, b| a.total_cmp(b));
+    *m
+}
+
+/// A line fitted robustly: two rounds of dropping points beyond 3 robust sigmas (at least `floor`).
+pub(crate) fn fit_line_robust(pts: &[[f64; 2]], hint: [f64; 2], floor: f64) -> Option<Line> {
+    let (mut line, _) = fit_line(pts, Some(hint))?;
+    let mut keep: Vec<[f64; 2]> = Vec::with_capacity(pts.len());
+    for _ in 0..2 {
+        let mut res: Vec<f64> = pts.iter().map(|p| line.side(*p)).collect();
+        let cut = (3.0 * 1.4826 * mad(&mut res)).max(floor);
+        keep.clear();
+        keep.extend(pts.iter().filter(|p| line.side(**p).abs() <= cut));
+        if keep.len() < 2 {
+            break;
+        }
+        line = fit_line(&keep, Some(hint))?.0;
+    }
+    Some(line)
+}
+
+/// A circle: centre and radius.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Circle {
+    pub c: [f64; 2],
+    pub r: f64,
+}
+
+impl Circle {
+    pub fn residual(&self, q: [f64; 2]) -> f64 {
+        norm(sub(q, self.c)) - self.r
+    }
+}
+
+/// Geometric least squares circle: algebraic (Kåsa) start, then Gauss–Newton on the distances.
+pub(crate) fn fit_circle(pts: &[[f64; 2]]) -> Option<(Circle, Quality)> {
+    if pts.len() < 3 {
+        return None;
+    }
+    let n = pts.len() as f64;
+    let (mut mx, mut my) = (0.0, 0.0);
+    for p in pts {
+        mx += p[0];
+        my += p[1];
+    }
+    mx /= n;
+    my /= n;
+    // Kåsa: minimise sum (u^2 + v^2 + D u + E v + F)^2 in centred coordinates.
+    let (mut suu, mut suv, mut svv, mut su, mut sv) = (0.0, 0.0, 0.0, 0.0, 0.0);
+    let (mut suz, mut svz, mut sz) = (0.0, 0.0, 0.0);
+    for p in pts {
+        let (u, v) = (p[0] - mx, p[1] - my);
+        let z = u * u + v * v;
+        suu += u * u;
+        suv += u * v;
+        svv += v * v;
+        su += u;
+        sv += v;
+        suz += u * z;
+        svz += v * z;
+        sz += z;
+    }
+    let a = nalgebra::Matrix3::new(suu, suv, su, suv, svv, sv, su, sv, n);
+    let b = nalgebra::Vector3::new(-suz, -svz, -sz);
+    let s = a.lu().solve(&b)?;
+    let (cu, cv) = (-s[0] / 2.0, -s[1] / 2.0);
+    let r2 = cu * cu + cv * cv - s[2];
+    if r2.is_nan() || r2 <= 0.0 || !r2.is_finite() {
+        return None;
+    }
+    let mut c = [cu, cv];
+    let mut r = r2.sqrt();
+    // Gauss–Newton on (cx, cy, r).
+    for _ in 0..10 {
+        let mut jtj = nalgebra::Matrix3::<f64>::zeros();
+        let mut jte = nalgebra::Vector3::<f64>::zeros();
+        for p in pts {
+            let (dx, dy) = (p[0] - mx - c[0], p[1] - my - c[1]);
+            let d = dx.hypot(dy).max(1e-12);
+            let e = d - r;
+            let j = nalgebra::Vector3::new(-dx / d, -dy / d, -1.0);
+            jtj += j * j.transpose();
+            jte += j * e;
+        }
+        let Some(step) = jtj.lu().solve(&(-jte)) else {
+            break;
+        };
+        c[0] += step[0];
+        c[1] += step[1];
+        r += step[2];
+        if step.norm() < 1e-9 {
+            break;
+        }
+    }
+    if !(r > 0.0 && r.is_finite()) {
+        return None;
+    }
+    let circle = Circle {
+        c: [c[0] + mx, c[1] + my],
+        r,
+    };
+    let q = quality(pts.iter().map(|p| circle.residual(*p)));
+    Some((circle, q))
+}
+
+/// A circle fitted robustly (two trimming rounds like [`fit_line_robust`]).
+pub(crate) fn fit_circle_robust(pts: &[[f64; 2]], floor: f64) -> Option<Circle> {
+    let (mut circle, _) = fit_circle(pts)?;
+    let mut keep: Vec<[f64; 2]> = Vec::with_capacity(pts.len());
+    for _ in 0..2 {
+        let mut res: Vec<f64> = pts.iter().map(|p| circle.residual(*p)).collect();
+        let cut = (3.0 * 1.4826 * mad(&mut res)).max(floor);
+        keep.clear();
+        keep.extend(pts.iter().filter(|p| circle.residual(**p).abs() <= cut));
+        if keep.len() < 3 {
+            break;
+        }
+        circle = fit_circle(&keep)?.0;
+    }
+    Some(circle)
+}
+
+/// The fillet between `l1` (arriving) and `l2` (leaving): the circle tangent to both, on the inner
+/// side of the turn, whose radius fits `pts` best (least squares on the distances). Returns the
+/// circle and the two tangent points.
+pub(crate) fn fit_fillet(
+    l1: &Line,
+    l2: &Line,
+    pts: &[[f64; 2]],
+    r0: f64,
+    floor: f64,
+) -> Option<(Circle, [f64; 2], [f64; 2])> {
+    let corner = l1.intersect(l2, 0.05)?;
+    let s = if cross(l1.d, l2.d) > 0.0 { 1.0 } else { -1.0 };
+    // u solves n1.u = s, n2.u = s: the centre is corner + r u.
+    let (n1, n2) = (l1.normal(), l2.normal());
+    let det = cross(n1, n2);
+    if det.abs() < 1e-9 {
+        return None;
+    }
+    let u = [s * (n2[1] - n1[1]) / det, s * (n1[0] - n2[0]) / det];
+    let mut r = r0.max(1e-3);
+    let mut keep: Vec<[f64; 2]> = pts.to_vec();
+    for round in 0..3 {
+        for _ in 0..30 {
+            let c = [corner[0] + r * u[0], corner[1] + r * u[1]];
+            let (mut jj, mut je) = (0.0, 0.0);
+            for p in &keep {
+                let q = sub(*p, c);
+                let d = norm(q).max(1e-12);
+                let e = d - r;
+                let j = -dot(q, u) / d - 1.0;
+                jj += j * j;
+                je += j * e;
+            }
+            if jj <= 0.0 {
+                return None;
+            }
+            let step = -je / jj;
+            r = (r + step).max(1e-4);
+            if step.abs() < 1e-9 {
+                break;
+            }
+        }
+        if round < 2 {
+            let c = [corner[0] + r * u[0], corner[1] + r * u[1]];
+            let circle = Circle { c, r };
+            let mut res: Vec<f64> = keep.iter().map(|p| circle.residual(*p)).collect();
+            let cut = (3.0 * 1.4826 * mad(&mut res)).max(floor);
+            let next: Vec<[f64; 2]> = pts
+                .iter()
+                .copied()
+                .filter(|p| circle.residual(*p).abs() <= cut)
+                .collect();
+            if next.len() < 3 {
+                break;
+            }
+            keep = next;
+        }
+    }
+    let c = [corner[0] + r * u[0], corner[1] + r * u[1]];
+    Some((Circle { c, r }, l1.foot(c), l2.foot(c)))
+}

@@ -1,0 +1,182 @@
+//! The well kind from the outline's corners.
+//!
+//! The outline's long walls (lines of at least 10 cm and 3 % of the perimeter) are taken in order; the
+//! turn between consecutive long walls (through any fillet arcs or short pieces between them) is a
+//! corner, convex when it turns left (the outline is counter-clockwise), reflex when it turns right.
+//! Turns under 25° are not corners; a turn counts as `round(|turn| / 90°)` corners (at least one),
+//! so a semicircular end counts as two. Then:
+//!
+//! | reflex | convex | kind |
+//! |---|---|---|
+//! | 0 | 4, all 90° ± 12° | straight |
+//! | 1 | 5 | corner |
+//! | 2 | 6, reflex corners 2 convex apart (the stem's end) | tee |
+//! | 4 | 8, reflex corners 2 convex apart all round | cross |
+//! | otherwise | | irregular |
+
+use super::metrics;
+use crate::pipeline::types::Segment;
+use crate::types::WellKind;
+
+/// A corner of the outline between two long walls.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Corner {
+    /// Where the two walls meet (their intersection; the midpoint of the path between them when
+    /// they are parallel).
+    pub at: [f64; 2],
+    /// Signed turn (radians): positive convex, negative reflex.
+    pub turn: f64,
+}
+
+fn tangents(s: &Segment) -> ([f64; 2], [f64; 2]) {
+    match s {
+        Segment::Line { start, end } => {
+            let d = [end[0] - start[0], end[1] - start[1]];
+            let n = d[0].hypot(d[1]).max(1e-300);
+            ([d[0] / n, d[1] / n], [d[0] / n, d[1] / n])
+        }
+        Segment::Arc {
+            start,
+            end,
+            center,
+            ccw,
+            ..
+        } => {
+            let t = |p: &[f64; 2]| {
+                let (x, y) = (p[0] - center[0], p[1] - center[1]);
+                let n = x.hypot(y).max(1e-300);
+                if *ccw {
+                    [-y / n, x / n]
+                } else {
+                    [y / n, -x / n]
+                }
+            };
+            (t(start), t(end))
+        }
+    }
+}
+
+fn angle(a: [f64; 2], b: [f64; 2]) -> f64 {
+    (a[0] * b[1] - a[1] * b[0]).atan2(a[0] * b[0] + a[1] * b[1])
+}
+
+/// The corners between the long walls of a closed outline, in order.
+pub fn corners(segments: &[Segment]) -> Vec<Corner> {
+    let n = segments.len();
+    if n < 2 {
+        return Vec::new();
+    }
+    let perim: f64 = segments.iter().map(|s| s.length()).sum();
+    let min_len = (0.03 * perim).max(0.10);
+    let long: Vec<usize> = (0..n)
+        .filter(|i| matches!(segments[*i], Segment::Line { .. }) && segments[*i].length() >= min_len)
+        .collect();
+    if long.len() < 2 {
+        return Vec::new();
+    }
+    let mut out = Vec::new();
+    for w in 0..long.len() {
+        let (a, b) = (long[w], long[(w + 1) % long.len()]);
+        // Turn from the end of a to the start of b, through what lies between.
+        let mut turn = 0.0;
+        let mut k = a;
+        loop {
+            let next = (k + 1) % n;
+            turn += angle(tangents(&segments[k]).1, tangents(&segments[next]).0);
+            if next == b {
+                break;
+            }
+            turn += segments[next].sweep();
+            k = next;
+        }
+        let (sa, ea) = (segments[a].start(), segments[a].end());
+        let (sb, eb) = (segments[b].start(), segments[b].end());
+        let la = super::fit::Line {
+            p: sa,
+            d: tangents(&segments[a]).0,
+        };
+        let lb = super::fit::Line {
+            p: sb,
+            d: tangents(&segments[b]).0,
+        };
+        let at = la
+            .intersect(&lb, 0.1)
+            .filter(|p| metrics::dist(*p, ea) < 2.0 * metrics::dist(sa, ea).max(metrics::dist(sb, eb)))
+            .unwrap_or([(ea[0] + sb[0]) / 2.0, (ea[1] + sb[1]) / 2.0]);
+        out.push(Corner { at, turn });
+    }
+    out
+}
+
+/// The well kind from the outline (straight / corner / tee / cross, irregular when none fits).
+/// `segments` may be empty: the contour's edges are used then.
+pub fn classify_kind(contour: &[[f64; 2]], segments: &[Segment]) -> WellKind {
+    let owned: Vec<Segment>;
+    let segs = if segments.is_empty() {
+        owned = (0..contour.len())
+            .map(|i| Segment::Line {
+                start: contour[i],
+                end: contour[(i + 1) % contour.len()],
+            })
+            .collect();
+        &owned
+    } else {
+        segments
+    };
+    let cs = corners(segs);
+    let min_turn = 25f64.to_radians();
+    let quarter = std::f64::consts::FRAC_PI_2;
+    // (convex?, units, turn)
+    let units: Vec<(bool, usize, f64)> = cs
+        .iter()
+        .filter(|c| c.turn.abs() >= min_turn)
+        .map(|c| {
+            (
+                c.turn > 0.0,
+                ((c.turn.abs() / quarter).round() as usize).max(1),
+                c.turn,
+            )
+        })
+        .collect();
+    let convex: usize = units.iter().filter(|u| u.0).map(|u| u.1).sum();
+    let reflex: usize = units.iter().filter(|u| !u.0).map(|u| u.1).sum();
+    // Convex units between consecutive reflex corners, in order.
+    let gaps = || -> Vec<usize> {
+        let r: Vec<usize> = (0..units.len()).filter(|i| !units[*i].0).collect();
+        (0..r.len())
+            .map(|w| {
+                let (a, b) = (r[w], r[(w + 1) % r.len()]);
+                let mut k = (a + 1) % units.len();
+                let mut s = 0;
+                while k != b {
+                    s += units[k].1;
+                    k = (k + 1) % units.len();
+                }
+                s
+            })
+            .collect()
+    };
+    match (reflex, convex) {
+        (0, 4) => {
+            let square =
+                units.len() == 4 && units.iter().all(|u| (u.2 - quarter).abs() <= 12f64.to_radians());
+            if square {
+                WellKind::Straight
+            } else {
+                WellKind::Irregular
+            }
+        }
+        (1, 5) => WellKind::Corner,
+        (2, 6) if units.iter().all(|u| u.1 == 1) => {
+            let mut g = gaps();
+            g.sort_unstable();
+            if g == [2, 4] {
+                WellKind::Tee
+            } else {
+                WellKind::Irregular
+            }
+        }
+        (4, 8) if units.iter().all(|u| u.1 == 1) && gaps().iter().all(|g| *g == 2) => WellKind::Cross,
+        _ => WellKind::Irregular,
+    }
+}

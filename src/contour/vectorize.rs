@@ -1,0 +1,513 @@
+//! Vectorisation of the alpha-shape outline into straight lines and circular arcs.
+//!
+//! 1. The outline (grid centroids along the walls) is cut by Douglas–Peucker at half the tolerance,
+//!    then pieces are merged bottom-up, cheapest first, while the merged piece still fits a line
+//!    (preferred) or a circle within the tolerance.
+//! 2. Every wall point within `fit_band` of the rough outline supports its nearest piece; lines are
+//!    refitted by robust total least squares and arcs by robust geometric circle fits to them.
+//! 3. Nearly collinear neighbours are merged; an arc between two lines becomes the fillet tangent
+//!    to both (radius by least squares, centre on the bisector); other neighbours are joined at
+//!    their intersection. The result is checked (simple, counter-clockwise, close to the outline),
+//!    with a plain polygon as the fallback.
+
+use super::fit::{
+    cross, dot, fit_circle, fit_circle_robust, fit_fillet, fit_line, fit_line_robust, norm, sub, Circle, Line,
+};
+use super::grid::Prepared;
+use super::metrics;
+use super::{ContourOptions, STAGE};
+use crate::error::{Error, Result};
+use crate::pipeline::types::Segment;
+
+pub(crate) struct Vectorized {
+    pub contour: Vec<[f64; 2]>,
+    pub segments: Vec<Segment>,
+}
+
+#[derive(Debug, Clone, Copy)]
+enum Geom {
+    Line(Line),
+    /// Circle and sweep direction (true: counter-clockwise).
+    Arc(Circle, bool),
+}
+
+/// A piece of the outline: loop vertices `s ..= s + len` (indices modulo the loop length).
+#[derive(Debug, Clone)]
+struct Prim {
+    s: usize,
+    len: usize,
+    geom: Geom,
+    /// Wall points supporting it (local coordinates).
+    support: Vec<[f64; 2]>,
+}
+
+/// Sampling step of arcs in the output polyline (metres).
+pub(crate) const ARC_STEP: f64 = 0.02;
+
+fn piece_points(l: &[[f64; 2]], s: usize, len: usize) -> Vec<[f64; 2]> {
+    (0..=len).map(|j| l[(s + j) % l.len()]).collect()
+}
+
+/// Signed angle swept around `c` by the points in order.
+fn swept(c: [f64; 2], pts: &[[f64; 2]]) -> f64 {
+    let mut total = 0.0;
+    for w in pts.windows(2) {
+        let (a, b) = (sub(w[0], c), sub(w[1], c));
+        total += cross(a, b).atan2(dot(a, b));
+    }
+    total
+}
+
+/// The model of a piece: a line if it fits within `tol`, else an arc if a circle does; with the cost
+/// used to order merges (lines first).
+fn model(pts: &[[f64; 2]], tol: f64, max_r: f64) -> Option<(Geom, f64)> {
+    if let Some((line, q)) = fit_line(pts, None) {
+        if q.max <= tol {
+            return Some((Geom::Line(line), q.rms));
+        }
+    }
+    if pts.len() >= 5 {
+        if let Some((c, q)) = fit_circle(pts) {
+            let sw = swept(c.c, pts);
+            if q.max <= tol && c.r <= max_r && c.r >= 2.0 * tol && sw.abs() >= 20f64.to_radians() {
+                return Some((Geom::Arc(c, sw > 0.0), q.rms + tol));
+            }
+        }
+    }
+    None
+}
+
+/// Douglas–Peucker breakpoints of the closed loop `l` (indices, sorted).
+fn dp_closed(l: &[[f64; 2]], tol: f64) -> Vec<usize> {
+    let m = l.len();
+    let far = (1..m)
+        .max_by(|a, b| metrics::dist(l[0], l[*a]).total_cmp(&metrics::dist(l[0], l[*b])))
+        .unwrap_or(m / 2);
+    let mut keep = vec![0usize, far];
+    let mut stack = vec![(0usize, far), (far, m)];
+    while let Some((i, j)) = stack.pop() {
+        if j <= i + 1 {
+            continue;
+        }
+        let (a, b) = (l[i % m], l[j % m]);
+        let (mut best, mut bi) = (-1.0, i);
+        for k in i + 1..j {
+            let d = metrics::point_segment_dist(l[k % m], a, b);
+            if d > best {
+                best = d;
+                bi = k;
+            }
+        }
+        if best > tol {
+            keep.push(bi);
+            stack.push((i, bi));
+            stack.push((bi, j));
+        }
+    }
+    keep.sort_unstable();
+    keep.dedup();
+    keep
+}
+
+/// Bottom-up merging of the loop's pieces into lines and arcs.
+fn segment_loop(l: &[[f64; 2]], tol: f64, max_r: f64) -> Vec<Prim> {
+    let m = l.len();
+    let breaks = dp_closed(l, tol / 2.0);
+    let mut prims: Vec<Prim> = breaks
+        .iter()
+        .enumerate()
+        .map(|(i, &b)| {
+            let e = if i + 1 < breaks.len() {
+                breaks[i + 1]
+            } else {
+                breaks[0] + m
+            };
+            let len = e - b;
+            let pts = piece_points(l, b, len);
+            let geom = match fit_line(&pts, None) {
+                Some((line, _)) => Geom::Line(line),
+                None => Geom::Line(Line {
+                    p: pts[0],
+                    d: [1.0, 0.0],
+                }),
+            };
+            Prim {
+                s: b,
+                len,
+                geom,
+                support: Vec::new(),
+            }
+        })
+        .collect();
+    let cost_of = |a: &Prim, b: &Prim| -> Option<(Geom, f64)> {
+        if a.len + b.len >= m {
+            return None;
+        }
+        model(&piece_points(l, a.s, a.len + b.len), tol, max_r)
+    };
+    let mut costs: Vec<Option<(Geom, f64)>> = (0..prims.len())
+        .map(|i| cost_of(&prims[i], &prims[(i + 1) % prims.len()]))
+        .collect();
+    while prims.len() > 2 {
+        let best = costs
+            .iter()
+            .enumerate()
+            .filter_map(|(i, c)| c.map(|c| (i, c)))
+            .min_by(|a, b| a.1 .1.total_cmp(&b.1 .1));
+        let Some((i, (geom, _))) = best else { break };
+        let n = prims.len();
+        let j = (i + 1) % n;
+        prims[i].len += prims[j].len;
+        prims[i].geom = geom;
+        prims.remove(j);
+        costs.remove(j);
+        let n = prims.len();
+        let i = if j < i { i - 1 } else { i };
+        let prev = (i + n - 1) % n;
+        costs[i] = cost_of(&prims[i], &prims[(i + 1) % n]);
+        costs[prev] = cost_of(&prims[prev], &prims[i]);
+    }
+    prims
+}
+
+/// Where a primitive's support ends, for assigning wall points: a segment or an arc's range.
+enum Extent {
+    Seg([f64; 2], [f64; 2]),
+    Arc(Circle, [f64; 2], [f64; 2], f64),
+}
+
+impl Extent {
+    fn new(p: &Prim, l: &[[f64; 2]]) -> Extent {
+        let a = l[p.s % l.len()];
+        let b = l[(p.s + p.len) % l.len()];
+        match p.geom {
+            Geom::Line(line) => Extent::Seg(line.foot(a), line.foot(b)),
+            Geom::Arc(c, _) => {
+                let sw = swept(c.c, &piece_points(l, p.s, p.len));
+                Extent::Arc(c, a, b, sw)
+            }
+        }
+    }
+    fn dist(&self, q: [f64; 2]) -> f64 {
+        match self {
+            Extent::Seg(a, b) => metrics::point_segment_dist(q, *a, *b),
+            Extent::Arc(c, a, b, sw) => {
+                let (va, vq) = (sub(*a, c.c), sub(q, c.c));
+                let ang = cross(va, vq).atan2(dot(va, vq));
+                let inside = if *sw >= 0.0 {
+                    let t = if ang < 0.0 {
+                        ang + std::f64::consts::TAU
+                    } else {
+                        ang
+                    };
+                    t <= *sw
+                } else {
+                    let t = if ang > 0.0 {
+                        ang - std::f64::consts::TAU
+                    } else {
+                        ang
+                    };
+                    t >= *sw
+                };
+                if inside {
+                    c.residual(q).abs()
+                } else {
+                    metrics::dist(q, *a).min(metrics::dist(q, *b))
+                }
+            }
+        }
+    }
+}
+
+/// Gives every wall point within `band` to its nearest primitive and refits the primitives.
+fn refit(prims: &mut [Prim], l: &[[f64; 2]], walls: &[[f64; 2]], band: f64) {
+    let ext: Vec<Extent> = prims.iter().map(|p| Extent::new(p, l)).collect();
+    for p in prims.iter_mut() {
+        p.support.clear();
+    }
+    for q in walls {
+        let mut best = (band, usize::MAX);
+        for (i, e) in ext.iter().enumerate() {
+            let d = e.dist(*q);
+            if d < best.0 {
+                best = (d, i);
+            }
+        }
+        if best.1 != usize::MAX {
+            prims[best.1].support.push(*q);
+        }
+    }
+    for p in prims.iter_mut() {
+        refit_one(p, l);
+    }
+}
+
+const MIN_SUPPORT: usize = 10;
+const NOISE_FLOOR: f64 = 0.003;
+
+fn refit_one(p: &mut Prim, l: &[[f64; 2]]) {
+    if p.support.len() < MIN_SUPPORT {
+        p.support = piece_points(l, p.s, p.len);
+    }
+    match p.geom {
+        Geom::Line(line) => {
+            if let Some(nl) = fit_line_robust(&p.support, line.d, NOISE_FLOOR) {
+                p.geom = Geom::Line(nl);
+            }
+        }
+        Geom::Arc(c, ccw) => {
+            if let Some(nc) = fit_circle_robust(&p.support, NOISE_FLOOR) {
+                if nc.r < 2.0 * c.r && nc.r > 0.5 * c.r && norm(sub(nc.c, c.c)) < 0.5 * c.r {
+                    p.geom = Geom::Arc(nc, ccw);
+                }
+            }
+        }
+    }
+}
+
+/// Merges neighbouring lines that are one wall (angle below 2°, offset below `tol`).
+fn merge_collinear(prims: &mut Vec<Prim>, l: &[[f64; 2]], tol: f64) {
+    let mut changed = true;
+    while changed && prims.len() > 3 {
+        changed = false;
+        let n = prims.len();
+        for i in 0..n {
+            let j = (i + 1) % n;
+            if let (Geom::Line(a), Geom::Line(b)) = (prims[i].geom, prims[j].geom) {
+                let sin = cross(a.d, b.d).abs();
+                if dot(a.d, b.d) > 0.0
+                    && sin < 2f64.to_radians().sin()
+                    && a.side(b.p).abs() < tol
+                    && b.side(a.p).abs() < tol
+                {
+                    let other = prims[j].clone();
+                    prims[i].len += other.len;
+                    prims[i].support.extend(other.support);
+                    refit_one(&mut prims[i], l);
+                    prims.remove(j);
+                    changed = true;
+                    break;
+                }
+            }
+        }
+    }
+}
+
+fn line_circle(line: &Line, c: &Circle) -> Vec<[f64; 2]> {
+    let f = line.foot(c.c);
+    let h2 = c.r * c.r - norm(sub(f, c.c)).powi(2);
+    if h2 < 0.0 {
+        return Vec::new();
+    }
+    let h = h2.sqrt();
+    let t = line.at(f);
+    vec![line.point(t - h), line.point(t + h)]
+}
+
+fn circle_circle(a: &Circle, b: &Circle) -> Vec<[f64; 2]> {
+    let d = norm(sub(b.c, a.c));
+    if d < 1e-12 || d > a.r + b.r || d < (a.r - b.r).abs() {
+        return Vec::new();
+    }
+    let x = (d * d + a.r * a.r - b.r * b.r) / (2.0 * d);
+    let h = (a.r * a.r - x * x).max(0.0).sqrt();
+    let u = [(b.c[0] - a.c[0]) / d, (b.c[1] - a.c[1]) / d];
+    let m = [a.c[0] + x * u[0], a.c[1] + x * u[1]];
+    vec![
+        [m[0] - h * u[1], m[1] + h * u[0]],
+        [m[0] + h * u[1], m[1] - h * u[0]],
+    ]
+}
+
+fn project(g: &Geom, q: [f64; 2]) -> [f64; 2] {
+    match g {
+        Geom::Line(line) => line.foot(q),
+        Geom::Arc(c, _) => {
+            let v = sub(q, c.c);
+            let n = norm(v).max(1e-12);
+            [c.c[0] + c.r * v[0] / n, c.c[1] + c.r * v[1] / n]
+        }
+    }
+}
+
+fn nearest(cands: Vec<[f64; 2]>, q: [f64; 2], within: f64) -> Option<[f64; 2]> {
+    cands
+        .into_iter()
+        .map(|p| (metrics::dist(p, q), p))
+        .filter(|(d, _)| *d <= within)
+        .min_by(|a, b| a.0.total_cmp(&b.0))
+        .map(|x| x.1)
+}
+
+/// End of `a` and start of `b` where they meet near the nominal point `q`.
+fn junction(a: &Geom, b: &Geom, q: [f64; 2], tol: f64) -> ([f64; 2], [f64; 2]) {
+    let reach = (10.0 * tol).max(0.15);
+    let meet = match (a, b) {
+        (Geom::Line(la), Geom::Line(lb)) => la
+            .intersect(lb, 3f64.to_radians().sin())
+            .filter(|p| metrics::dist(*p, q) <= reach.max(1.0)),
+        (Geom::Line(la), Geom::Arc(c, _)) | (Geom::Arc(c, _), Geom::Line(la)) => {
+            nearest(line_circle(la, c), q, reach)
+        }
+        (Geom::Arc(ca, _), Geom::Arc(cb, _)) => nearest(circle_circle(ca, cb), q, reach),
+    };
+    match meet {
+        Some(p) => (p, p),
+        None => (project(a, q), project(b, q)),
+    }
+}
+
+/// Builds the segments; `Err(i)` names a primitive that collapsed (to drop before retrying).
+fn build(prims: &mut [Prim], l: &[[f64; 2]], tol: f64) -> std::result::Result<Vec<Segment>, usize> {
+    let n = prims.len();
+    let m = l.len();
+    let nominals: Vec<[f64; 2]> = prims.iter().map(|p| l[p.s % m]).collect();
+    let nominal = |i: usize| nominals[i];
+    let mut starts: Vec<Option<[f64; 2]>> = vec![None; n];
+    let mut ends: Vec<Option<[f64; 2]>> = vec![None; n];
+    // Fillets: an arc between two non-parallel lines, tangent to both.
+    for j in 0..n {
+        let (i, k) = ((j + n - 1) % n, (j + 1) % n);
+        if let (Geom::Line(l1), Geom::Arc(c, _), Geom::Line(l2)) =
+            (prims[i].geom, prims[j].geom, prims[k].geom)
+        {
+            if i == k || cross(l1.d, l2.d).abs() < 10f64.to_radians().sin() {
+                continue;
+            }
+            if let Some((fc, t1, t2)) = fit_fillet(&l1, &l2, &prims[j].support, c.r, NOISE_FLOOR) {
+                let ccw = cross(l1.d, l2.d) > 0.0;
+                if fc.r < 5.0 * c.r + 0.05 {
+                    prims[j].geom = Geom::Arc(fc, ccw);
+                    ends[i] = Some(t1);
+                    starts[j] = Some(t1);
+                    ends[j] = Some(t2);
+                    starts[k] = Some(t2);
+                }
+            }
+        }
+    }
+    for j in 0..n {
+        let i = (j + n - 1) % n;
+        if starts[j].is_none() || ends[i].is_none() {
+            let (e, s) = junction(&prims[i].geom, &prims[j].geom, nominal(j), tol);
+            ends[i].get_or_insert(e);
+            starts[j].get_or_insert(s);
+        }
+    }
+    let mut segs = Vec::with_capacity(2 * n);
+    for j in 0..n {
+        let (s, e) = (
+            starts[j].unwrap_or(nominal(j)),
+            ends[j].unwrap_or(nominal((j + 1) % n)),
+        );
+        match prims[j].geom {
+            Geom::Line(line) => {
+                let along = dot(sub(e, s), line.d);
+                if along <= 1e-4 {
+                    return Err(j);
+                }
+                segs.push(Segment::Line { start: s, end: e });
+            }
+            Geom::Arc(c, ccw) => {
+                let seg = Segment::Arc {
+                    start: s,
+                    end: e,
+                    center: c.c,
+                    radius: c.r,
+                    ccw,
+                };
+                let want = swept(c.c, &piece_points(l, prims[j].s, prims[j].len));
+                let got = seg.sweep();
+                if got.signum() != want.signum()
+                    || (got - want).abs() > std::f64::consts::FRAC_PI_2 + 0.2
+                    || seg.length() < 1e-4
+                {
+                    return Err(j);
+                }
+                segs.push(seg);
+            }
+        }
+        let next = starts[(j + 1) % n].unwrap_or(e);
+        if metrics::dist(e, next) > 1e-9 {
+            segs.push(Segment::Line { start: e, end: next });
+        }
+    }
+    Ok(segs)
+}
+
+fn sample(segs: &[Segment]) -> Vec<[f64; 2]> {
+    let mut out = Vec::new();
+    for s in segs {
+        s.sample(ARC_STEP, &mut out);
+    }
+    metrics::dedup_closed(&mut out, 1e-7);
+    out
+}
+
+/// The outline is acceptable: simple, counter-clockwise and within `reach` of the alpha outline.
+fn acceptable(c: &[[f64; 2]], l: &[[f64; 2]], reach: f64) -> bool {
+    c.len() >= 3 && metrics::area(c) > 0.0 && metrics::is_simple(c) && metrics::hausdorff(c, l, 0.05) <= reach
+}
+
+pub(crate) fn vectorize(pts: &Prepared, outline: &[[f64; 2]], opts: &ContourOptions) -> Result<Vectorized> {
+    let mut l = outline.to_vec();
+    metrics::dedup_closed(&mut l, 1e-9);
+    if l.len() < 3 {
+        return Err(Error::stage(
+            STAGE,
+            "the alpha shape outline has fewer than 3 vertices",
+        ));
+    }
+    let tol = opts.tolerance.unwrap_or((0.6 * pts.cell).max(0.01));
+    let reach = (4.0 * tol).max(0.05);
+
+    let mut prims = segment_loop(&l, tol, opts.max_arc_radius);
+    if prims.len() >= 2 {
+        refit(&mut prims, &l, &pts.walls, opts.fit_band);
+        merge_collinear(&mut prims, &l, tol);
+        let mut tries = 0;
+        while prims.len() >= 2 && tries < 64 {
+            tries += 1;
+            match build(&mut prims, &l, tol) {
+                Ok(segs) => {
+                    let c = sample(&segs);
+                    if acceptable(&c, &l, reach) {
+                        return Ok(Vectorized {
+                            contour: c,
+                            segments: segs,
+                        });
+                    }
+                    break;
+                }
+                Err(j) => {
+                    let victim = prims.remove(j);
+                    let n = prims.len();
+                    if n == 0 {
+                        break;
+                    }
+                    // The neighbour before takes over the dropped piece's vertices.
+                    let i = (j + n - 1) % n;
+                    prims[i].len += victim.len;
+                }
+            }
+        }
+    }
+    // Fallback: the Douglas–Peucker polygon, else the alpha outline itself.
+    let breaks = dp_closed(&l, tol);
+    let poly: Vec<[f64; 2]> = breaks.iter().map(|i| l[*i]).collect();
+    let c = if poly.len() >= 3 && metrics::is_simple(&poly) && metrics::area(&poly) > 0.0 {
+        poly
+    } else {
+        l
+    };
+    let segs = (0..c.len())
+        .map(|i| Segment::Line {
+            start: c[i],
+            end: c[(i + 1) % c.len()],
+        })
+        .collect();
+    Ok(Vectorized {
+        contour: c,
+        segments: segs,
+    })
+}
