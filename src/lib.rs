@@ -13,11 +13,15 @@ pub mod cloud;
 pub mod contour;
 pub mod db;
 pub mod error;
+pub mod eval;
+pub mod filter;
+pub mod georef;
 pub mod io;
 pub mod pipeline;
 pub mod progress;
 pub mod rng;
 pub mod sample;
+pub mod segment;
 pub mod types;
 
 pub use cloud::{Bounds, PointCloud};
