@@ -17,6 +17,7 @@ pub mod pipeline;
 pub mod progress;
 pub mod rng;
 pub mod sample;
+pub mod skeleton;
 pub mod types;
 
 pub use cloud::{Bounds, PointCloud};

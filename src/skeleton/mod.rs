@@ -1,0 +1,435 @@
+//! Cable reconstruction: from the interior points of a well (everything that is not floor, ceiling,
+//! walls or neck) to one ordered centreline and one radius per cable, each end extended to the wall
+//! it enters.
+//!
+//! Stages (see `docs/algorithms/cables.md`):
+//! 1. voxel downsampling and per-point normals ([`prep`]);
+//! 2. a maximum inscribed circle per seed: local tube direction from the normals, the circle tangent
+//!    at the seed fitted to its cross-section ([`fit`]); planes, edges, blobs, thin rungs and wide
+//!    drums give nothing, which is how ladder steps, brackets, boxes and mist are dropped by shape;
+//! 3. the L1-medial skeleton of those medial points, direction-aware ([`l1`]);
+//! 4. branches traced by position/direction/radius continuity and bridged across gaps ([`trace`]);
+//! 5. cross-section circle fits on owned points put every vertex on the axis and give the radius
+//!    ([`refine`]); 6. ladders (vertical members and the rungs between them) and short pieces are
+//!    dropped; ends are extended to the walls ([`walls`]).
+
+pub mod fit;
+pub mod geom;
+pub mod l1;
+pub mod metrics;
+pub mod prep;
+pub mod refine;
+pub mod synth;
+pub mod trace;
+pub mod walls;
+
+use crate::cloud::{PointCloud, SpatialIndex};
+use crate::error::{Error, Result};
+use crate::pipeline::types::{Cable, CableEnd, Segment};
+use crate::types::Neck;
+use geom::*;
+
+/// What the cable stage knows about the chamber (all in the input frame).
+#[derive(Debug, Clone, Default)]
+pub struct CableContext {
+    pub floor_z: f64,
+    pub ceiling_z: f64,
+    /// Floor outline (inner wall faces), counter-clockwise.
+    pub contour: Vec<[f64; 2]>,
+    /// The outline vectorised; cable ends record an index into it.
+    pub segments: Vec<Segment>,
+    pub neck: Option<Neck>,
+    /// Measured point spacing of the scan (metres); 0 or non-finite: measured here.
+    pub spacing: f64,
+}
+
+/// Options of the cable stage. Every length that depends on the scan is derived from the measured
+/// density unless set here.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CableOptions {
+    /// Smallest and largest plausible cable radius (metres).
+    pub min_radius: f64,
+    pub max_radius: f64,
+    /// Voxel size of the working cloud; `None`: max(spacing, min_radius / 2).
+    pub voxel: Option<f64>,
+    /// Largest stretch of missing data bridged along a cable (metres).
+    pub max_gap: f64,
+    /// Cables shorter than this (after joining, before extension) are dropped.
+    pub min_length: f64,
+    /// Largest distance an end is extended along its direction to reach a wall.
+    pub max_extension: f64,
+    /// Standard cable diameters (metres) to snap radii to; empty: no snapping.
+    pub standard_diameters: Vec<f64>,
+    /// Snap only when the measured diameter is within this fraction of a standard one.
+    pub snap_tolerance: f64,
+    /// Output centreline vertex spacing (metres).
+    pub output_step: f64,
+}
+
+impl Default for CableOptions {
+    fn default() -> Self {
+        CableOptions {
+            min_radius: 0.01,
+            max_radius: 0.08,
+            voxel: None,
+            max_gap: 0.4,
+            min_length: 0.3,
+            max_extension: 0.6,
+            standard_diameters: Vec::new(),
+            snap_tolerance: 0.15,
+            output_step: 0.03,
+        }
+    }
+}
+
+/// The parameters actually used (derived from density), for reports and docs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DerivedParams {
+    pub spacing: f64,
+    pub voxel: f64,
+    pub eps: f64,
+    pub seed_grid: f64,
+    pub rho: f64,
+    pub h: f64,
+}
+
+/// Cables and what the stage derived, for diagnostics.
+#[derive(Debug, Clone)]
+pub struct CableReport {
+    pub cables: Vec<Cable>,
+    pub params: Option<DerivedParams>,
+    pub working_points: usize,
+    pub medial_points: usize,
+    pub skeleton_points: usize,
+    pub branches: usize,
+}
+
+fn validate(opts: &CableOptions) -> Result<()> {
+    let pos = |v: f64| v.is_finite() && v > 0.0;
+    if !pos(opts.min_radius) || !pos(opts.max_radius) || opts.min_radius >= opts.max_radius {
+        return Err(Error::Invalid(format!(
+            "cable radius range must be 0 < min_radius < max_radius, got {} .. {}",
+            opts.min_radius, opts.max_radius
+        )));
+    }
+    if let Some(v) = opts.voxel {
+        if !pos(v) {
+            return Err(Error::Invalid(format!("cable voxel size must be > 0, got {v}")));
+        }
+    }
+    for (name, v) in [
+        ("max_gap", opts.max_gap),
+        ("min_length", opts.min_length),
+        ("max_extension", opts.max_extension),
+        ("snap_tolerance", opts.snap_tolerance),
+    ] {
+        if !(v.is_finite() && v >= 0.0) {
+            return Err(Error::Invalid(format!(
+                "cable option {name} must be ≥ 0, got {v}"
+            )));
+        }
+    }
+    if !pos(opts.output_step) {
+        return Err(Error::Invalid(format!(
+            "cable output_step must be > 0, got {}",
+            opts.output_step
+        )));
+    }
+    if let Some(d) = opts.standard_diameters.iter().find(|d| !pos(**d)) {
+        return Err(Error::Invalid(format!(
+            "standard cable diameters must be > 0, got {d}"
+        )));
+    }
+    Ok(())
+}
+
+/// Extracts the cables of a well interior. No cables (or nothing cable-like) gives an empty list.
+pub fn extract_cables(interior: &PointCloud, ctx: &CableContext, opts: &CableOptions) -> Result<Vec<Cable>> {
+    Ok(extract_cables_report(interior, ctx, opts)?.cables)
+}
+
+fn empty_report(params: Option<DerivedParams>, working: usize) -> CableReport {
+    CableReport {
+        cables: Vec::new(),
+        params,
+        working_points: working,
+        medial_points: 0,
+        skeleton_points: 0,
+        branches: 0,
+    }
+}
+
+/// [`extract_cables`] with the intermediate counts and derived parameters.
+pub fn extract_cables_report(
+    interior: &PointCloud,
+    ctx: &CableContext,
+    opts: &CableOptions,
+) -> Result<CableReport> {
+    validate(opts)?;
+    let raw: Vec<V3> = interior
+        .positions
+        .iter()
+        .filter(|p| p.iter().all(|c| c.is_finite()))
+        .copied()
+        .collect();
+    if raw.len() < 30 {
+        return Ok(empty_report(None, raw.len()));
+    }
+    // 1. Density, voxel downsampling, normals.
+    let spacing = if ctx.spacing.is_finite() && ctx.spacing > 0.0 {
+        ctx.spacing
+    } else {
+        let idx = SpatialIndex::new(&raw);
+        prep::measure_spacing(&raw, &idx)
+    };
+    let voxel = opts
+        .voxel
+        .unwrap_or_else(|| spacing.max(0.5 * opts.min_radius).max(1e-4));
+    let pts = prep::voxel_centroids(&raw, voxel);
+    if pts.len() < 30 {
+        return Ok(empty_report(None, pts.len()));
+    }
+    let index = SpatialIndex::new(&pts);
+    let nrm = prep::normals(&pts, &index, 10);
+    let mut thick: Vec<f64> = nrm.iter().map(|n| n.1).filter(|t| t.is_finite()).collect();
+    let med_thick = if thick.is_empty() {
+        voxel
+    } else {
+        let m = thick.len() / 2;
+        thick.select_nth_unstable_by(m, f64::total_cmp);
+        thick[m]
+    };
+    let eps = med_thick.max(0.3 * voxel).max(0.0015);
+    let seed_grid = (2.0 * voxel).max(0.015);
+    let rho = (4.0 * voxel).max(0.025).max(1.2 * opts.min_radius);
+    // 2. Medial points (maximum inscribed circles).
+    let seeds = prep::voxel_representatives(&pts, seed_grid);
+    let fp = fit::FitParams {
+        rho,
+        r_min: opts.min_radius,
+        r_max: opts.max_radius,
+        eps,
+    };
+    let medial = fit::axis_points(&pts, &nrm, &index, &seeds, &fp);
+    let mut rs: Vec<f64> = medial.iter().map(|m| m.r).collect();
+    let r_low = if rs.is_empty() {
+        opts.min_radius
+    } else {
+        let k = rs.len() / 10;
+        rs.select_nth_unstable_by(k, f64::total_cmp);
+        rs[k]
+    };
+    let h = (1.2 * r_low).clamp(0.025, 0.06).max(3.0 * voxel);
+    let params = DerivedParams {
+        spacing,
+        voxel,
+        eps,
+        seed_grid,
+        rho,
+        h,
+    };
+    if medial.len() < 5 {
+        return Ok(CableReport {
+            medial_points: medial.len(),
+            ..empty_report(Some(params), pts.len())
+        });
+    }
+    // 3. L1-medial skeleton of the medial points.
+    let q: Vec<V3> = medial.iter().map(|m| m.p).collect();
+    let qd: Vec<V3> = medial.iter().map(|m| m.d).collect();
+    let x0: Vec<V3> = prep::voxel_representatives(&q, 0.5 * h)
+        .into_iter()
+        .map(|i| q[i])
+        .collect();
+    let sk = l1::l1_medial(
+        &q,
+        Some(&qd),
+        x0,
+        &l1::L1Options {
+            h,
+            dh: 0.25 * h,
+            stages: 2,
+            iterations: 4,
+            mu: 0.35,
+        },
+    );
+    let q_index = SpatialIndex::new(&q);
+    let sk_r: Vec<f64> = sk
+        .points
+        .iter()
+        .zip(&sk.dirs)
+        .map(|(p, d)| {
+            let nb = q_index.within(p, h);
+            let mut s = 0.0;
+            let mut w = 0.0;
+            for j in nb {
+                let c = dot(medial[j].d, *d).abs();
+                if c > 0.9 {
+                    s += medial[j].r * c;
+                    w += c;
+                }
+            }
+            if w > 0.0 {
+                s / w
+            } else {
+                q_index
+                    .nearest_one(p)
+                    .map(|(j, _)| medial[j].r)
+                    .unwrap_or(opts.min_radius)
+            }
+        })
+        .collect();
+    // 4. Branches, bridged into cables.
+    let tp = trace::TraceParams {
+        h,
+        max_gap: opts.max_gap + 2.0 * h,
+        sigma_start: 0.7,
+    };
+    let branches = trace::trace(&sk.points, &sk.dirs, &sk.sigma, &sk_r, &tp);
+    let joined = trace::join(&branches, &tp);
+    let joined: Vec<trace::RawCable> = joined
+        .into_iter()
+        .filter(|c| polyline_length(&c.pts) >= 0.5 * opts.min_length)
+        .collect();
+    // 5. Cross-section refinement.
+    let rp = refine::RefineParams {
+        step: 0.02,
+        eps,
+        r_min: opts.min_radius,
+        r_max: opts.max_radius,
+        passes: 2,
+    };
+    let refined = refine::refine(&joined, &pts, &rp);
+    // 6. Plausibility, ladders, walls.
+    let height = (ctx.ceiling_z - ctx.floor_z).abs();
+    let mut keep: Vec<refine::Refined> = refined
+        .into_iter()
+        .filter(|c| {
+            polyline_length(&c.pts) >= opts.min_length
+                && c.fitted_fraction >= 0.4
+                && c.radius >= opts.min_radius
+                && c.radius <= opts.max_radius
+        })
+        .collect();
+    drop_ladders(&mut keep, height);
+    let z_range = if ctx.ceiling_z > ctx.floor_z {
+        [ctx.floor_z, ctx.ceiling_z]
+    } else {
+        [f64::NEG_INFINITY, f64::INFINITY]
+    };
+    let mut cables: Vec<Cable> = keep.into_iter().map(|c| finish(c, ctx, opts, z_range)).collect();
+    cables.sort_by(|a, b| {
+        let ka = a.centerline.first().map(|p| (p[0], p[1])).unwrap_or_default();
+        let kb = b.centerline.first().map(|p| (p[0], p[1])).unwrap_or_default();
+        ka.0.total_cmp(&kb.0).then(ka.1.total_cmp(&kb.1))
+    });
+    for (i, c) in cables.iter_mut().enumerate() {
+        c.id = format!("C{}", i + 1);
+    }
+    Ok(CableReport {
+        cables,
+        params: Some(params),
+        working_points: pts.len(),
+        medial_points: medial.len(),
+        skeleton_points: sk.points.len(),
+        branches: branches.len(),
+    })
+}
+
+/// A ladder is vertical members plus short horizontal rungs between them: drop the vertical pieces
+/// taller than half the chamber and every piece whose both ends touch such a member.
+fn drop_ladders(cables: &mut Vec<refine::Refined>, height: f64) {
+    let vertical: Vec<bool> = cables
+        .iter()
+        .map(|c| {
+            let (Some(a), Some(b)) = (c.pts.first(), c.pts.last()) else {
+                return false;
+            };
+            let dz = (b[2] - a[2]).abs();
+            let l = polyline_length(&c.pts);
+            l > 0.0 && dz / l > 0.9 && (height <= 0.0 || dz > 0.4 * height)
+        })
+        .collect();
+    let near_member = |p: V3| {
+        cables.iter().zip(&vertical).any(|(m, v)| {
+            *v && m
+                .pts
+                .windows(2)
+                .any(|w| point_segment(p, w[0], w[1]).0 < 0.06 + m.radius)
+        })
+    };
+    let rung: Vec<bool> = cables
+        .iter()
+        .zip(&vertical)
+        .map(|(c, v)| {
+            !*v && match (c.pts.first(), c.pts.last()) {
+                (Some(a), Some(b)) => near_member(*a) && near_member(*b),
+                _ => false,
+            }
+        })
+        .collect();
+    let mut i = 0;
+    cables.retain(|_| {
+        let k = !vertical[i] && !rung[i];
+        i += 1;
+        k
+    });
+}
+
+fn snap_radius(r: f64, opts: &CableOptions) -> f64 {
+    let d = 2.0 * r;
+    opts.standard_diameters
+        .iter()
+        .map(|s| (*s, (s - d).abs() / s))
+        .filter(|(_, rel)| *rel <= opts.snap_tolerance)
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .map(|(s, _)| s / 2.0)
+        .unwrap_or(r)
+}
+
+fn finish(c: refine::Refined, ctx: &CableContext, opts: &CableOptions, z_range: [f64; 2]) -> Cable {
+    let mut pts = resample(&c.pts, opts.output_step);
+    let t0 = trace::end_tangent(&pts, true, 0.15);
+    let t1 = trace::end_tangent(&pts, false, 0.15);
+    let e0 = walls::extend_end(
+        pts[0],
+        t0,
+        &ctx.contour,
+        &ctx.segments,
+        opts.max_extension,
+        z_range,
+    );
+    let e1 = walls::extend_end(
+        pts[pts.len() - 1],
+        t1,
+        &ctx.contour,
+        &ctx.segments,
+        opts.max_extension,
+        z_range,
+    );
+    if e0.extended {
+        let ext = resample(&[e0.point, pts[0]], opts.output_step);
+        let mut v = ext[..ext.len() - 1].to_vec();
+        v.extend_from_slice(&pts);
+        pts = v;
+    }
+    if e1.extended {
+        let ext = resample(&[pts[pts.len() - 1], e1.point], opts.output_step);
+        pts.extend_from_slice(&ext[1..]);
+    }
+    let radius = snap_radius(c.radius, opts);
+    Cable {
+        id: String::new(),
+        radius,
+        length: polyline_length(&pts),
+        centerline: pts,
+        ends: [e0, e1]
+            .iter()
+            .map(|e| CableEnd {
+                point: e.point,
+                wall: e.wall,
+                direction: e.direction,
+            })
+            .collect(),
+    }
+}

@@ -1,0 +1,399 @@
+//! Cable instances from the skeleton: branches are traced from the most directional samples along
+//! their direction, step by step, accepting only continuations that keep position (small lateral
+//! offset), direction and radius — so a cable lying against another (lateral offset ≥ r1 + r2) or
+//! crossing it (different direction, offset ≥ r1 + r2) is never followed into. Branches are then
+//! bridged end to end across gaps of missing data by position, direction and radius continuity
+//! (a circular-arc consistency test on the two end tangents), greedily by cost, never closing a loop
+//! and never giving an end two partners, and the bridge is filled by a cubic Hermite curve.
+
+use super::geom::*;
+use crate::cloud::SpatialIndex;
+
+#[derive(Debug, Clone, Copy)]
+pub struct TraceParams {
+    /// Skeleton sample spacing scale (the L1 support).
+    pub h: f64,
+    /// Largest gap bridged.
+    pub max_gap: f64,
+    /// Smallest σ to start a branch at.
+    pub sigma_start: f64,
+}
+
+/// One traced branch.
+#[derive(Debug, Clone)]
+pub struct Branch {
+    pub pts: Vec<V3>,
+    pub radius: f64,
+}
+
+/// A joined cable before refinement: vertices and whether each one is measured (false: bridged).
+#[derive(Debug, Clone)]
+pub struct RawCable {
+    pub pts: Vec<V3>,
+    pub measured: Vec<bool>,
+    pub radius: f64,
+}
+
+fn median(v: &mut [f64]) -> f64 {
+    if v.is_empty() {
+        return 0.0;
+    }
+    let m = v.len() / 2;
+    v.select_nth_unstable_by(m, f64::total_cmp);
+    v[m]
+}
+
+/// Traces branches over the skeleton samples.
+pub fn trace(x: &[V3], dirs: &[V3], sigma: &[f64], radius: &[f64], tp: &TraceParams) -> Vec<Branch> {
+    let n = x.len();
+    if n < 2 {
+        return Vec::new();
+    }
+    let index = SpatialIndex::new(x);
+    let mut order: Vec<usize> = (0..n).filter(|&i| sigma[i] >= tp.sigma_start).collect();
+    order.sort_by(|&a, &b| sigma[b].total_cmp(&sigma[a]).then(a.cmp(&b)));
+    let mut used = vec![false; n];
+    let mut out = Vec::new();
+    let step_max = 2.5 * tp.h;
+    for &s in &order {
+        if used[s] {
+            continue;
+        }
+        used[s] = true;
+        let fwd = walk(x, dirs, radius, &index, &mut used, s, dirs[s], step_max);
+        let bwd = walk(
+            x,
+            dirs,
+            radius,
+            &index,
+            &mut used,
+            s,
+            scale(dirs[s], -1.0),
+            step_max,
+        );
+        let mut idx: Vec<usize> = bwd.into_iter().rev().collect();
+        idx.push(s);
+        idx.extend(fwd);
+        if idx.len() < 3 {
+            continue;
+        }
+        let pts: Vec<V3> = idx.iter().map(|&i| x[i]).collect();
+        let mut rs: Vec<f64> = idx.iter().map(|&i| radius[i]).collect();
+        out.push(Branch {
+            pts,
+            radius: median(&mut rs),
+        });
+    }
+    out
+}
+
+#[allow(clippy::too_many_arguments)]
+fn walk(
+    x: &[V3],
+    dirs: &[V3],
+    radius: &[f64],
+    index: &SpatialIndex,
+    used: &mut [bool],
+    start: usize,
+    t0: V3,
+    step_max: f64,
+) -> Vec<usize> {
+    let mut out = Vec::new();
+    let mut cur = x[start];
+    let mut t = t0;
+    let mut r = radius[start];
+    let cos_max = (35f64).to_radians().cos();
+    loop {
+        let lat_tol = (0.5 * r).clamp(0.006, 0.025);
+        let cands = index.within(&cur, step_max);
+        let mut best: Option<(f64, usize)> = None;
+        for &j in &cands {
+            if used[j] {
+                continue;
+            }
+            let w = sub(x[j], cur);
+            let a = dot(w, t);
+            if a <= 0.15 * step_max {
+                continue;
+            }
+            let lat = norm(sub(w, scale(t, a)));
+            if lat > lat_tol {
+                continue;
+            }
+            let c = dot(dirs[j], t).abs();
+            if c < cos_max {
+                continue;
+            }
+            if (radius[j] - r).abs() > 0.35 * radius[j].max(r) {
+                continue;
+            }
+            let cost = lat / lat_tol + a / step_max + 3.0 * (1.0 - c);
+            if best.is_none_or(|b| cost < b.0) {
+                best = Some((cost, j));
+            }
+        }
+        let Some((_, j)) = best else { break };
+        // Absorb the samples of this cable between the current point and the next one.
+        let w_next = sub(x[j], cur);
+        let a_next = dot(w_next, t);
+        for &k in &cands {
+            let w = sub(x[k], cur);
+            let a = dot(w, t);
+            if a <= a_next + 0.1 * step_max && norm(sub(w, scale(t, a))) <= 0.6 * lat_tol {
+                used[k] = true;
+            }
+        }
+        used[j] = true;
+        out.push(j);
+        let step_dir = unit(w_next).unwrap_or(t);
+        let dj = if dot(dirs[j], t) < 0.0 {
+            scale(dirs[j], -1.0)
+        } else {
+            dirs[j]
+        };
+        t = unit(add(step_dir, dj)).unwrap_or(t);
+        r = 0.8 * r + 0.2 * radius[j];
+        cur = x[j];
+    }
+    out
+}
+
+/// Outward unit tangent at one end of a polyline, from the chord over about `span` of arc length.
+pub fn end_tangent(pts: &[V3], at_start: bool, span: f64) -> V3 {
+    let n = pts.len();
+    if n < 2 {
+        return [1.0, 0.0, 0.0];
+    }
+    let (e, iter): (V3, Box<dyn Iterator<Item = &V3>>) = if at_start {
+        (pts[0], Box::new(pts.iter().skip(1)))
+    } else {
+        (pts[n - 1], Box::new(pts.iter().rev().skip(1)))
+    };
+    let mut far = e;
+    let mut acc = 0.0;
+    let mut prev = e;
+    for p in iter {
+        acc += dist(prev, *p);
+        prev = *p;
+        far = *p;
+        if acc >= span {
+            break;
+        }
+    }
+    unit(sub(e, far)).unwrap_or([1.0, 0.0, 0.0])
+}
+
+fn find(p: &mut [usize], i: usize) -> usize {
+    let mut r = i;
+    while p[r] != r {
+        r = p[r];
+    }
+    let mut k = i;
+    while p[k] != r {
+        let nx = p[k];
+        p[k] = r;
+        k = nx;
+    }
+    r
+}
+
+/// The compatibility cost of bridging end `a` (position, outward tangent, radius) to end `b`, or
+/// `None` when they cannot be one cable.
+fn bridge_cost(pa: V3, ta: V3, ra: f64, pb: V3, tb: V3, rb: f64, max_gap: f64, h: f64) -> Option<f64> {
+    let d = dist(pa, pb);
+    if d > max_gap {
+        return None;
+    }
+    if (ra - rb).abs() > 0.3 * ra.max(rb) + 0.004 {
+        return None;
+    }
+    let turn = dot(ta, scale(tb, -1.0)).clamp(-1.0, 1.0).acos();
+    if d < 1.5 * h.max(0.02) {
+        // Touching ends (a branch broken at a crossing): only the directions must agree.
+        return (turn < 45f64.to_radians()).then(|| d / max_gap + turn);
+    }
+    let u = scale(sub(pb, pa), 1.0 / d);
+    let a1 = dot(ta, u).clamp(-1.0, 1.0).acos();
+    let a2 = dot(tb, scale(u, -1.0)).clamp(-1.0, 1.0).acos();
+    // A smooth (near circular) bend makes equal angles with the chord at both ends.
+    let lim = 60f64.to_radians();
+    if a1 > lim || a2 > lim || (a1 - a2).abs() > 25f64.to_radians() || turn > 110f64.to_radians() {
+        return None;
+    }
+    Some(d / max_gap + (a1 + a2) / std::f64::consts::FRAC_PI_2 + 2.0 * (ra - rb).abs() / ra.max(rb))
+}
+
+fn hermite(p0: V3, m0: V3, p1: V3, m1: V3, s: f64) -> V3 {
+    let s2 = s * s;
+    let s3 = s2 * s;
+    let h00 = 2.0 * s3 - 3.0 * s2 + 1.0;
+    let h10 = s3 - 2.0 * s2 + s;
+    let h01 = -2.0 * s3 + 3.0 * s2;
+    let h11 = s3 - s2;
+    add(
+        add(scale(p0, h00), scale(m0, h10)),
+        add(scale(p1, h01), scale(m1, h11)),
+    )
+}
+
+/// Points strictly between two ends on the Hermite bridge, about `step` apart.
+pub fn bridge_points(pa: V3, ta: V3, pb: V3, tb: V3, step: f64) -> Vec<V3> {
+    let d = dist(pa, pb);
+    let n = (d / step).ceil() as usize;
+    let m0 = scale(ta, d);
+    let m1 = scale(tb, -d);
+    (1..n)
+        .map(|k| hermite(pa, m0, pb, m1, k as f64 / n as f64))
+        .collect()
+}
+
+/// Joins branches across gaps into cables.
+pub fn join(branches: &[Branch], tp: &TraceParams) -> Vec<RawCable> {
+    let nb = branches.len();
+    let span = 0.1;
+    let ends: Vec<[(V3, V3); 2]> = branches
+        .iter()
+        .map(|b| {
+            [
+                (b.pts[0], end_tangent(&b.pts, true, span)),
+                (b.pts[b.pts.len() - 1], end_tangent(&b.pts, false, span)),
+            ]
+        })
+        .collect();
+    let mut cands: Vec<(f64, usize, usize, usize, usize)> = Vec::new();
+    for a in 0..nb {
+        for ea in 0..2 {
+            for b in (a + 1)..nb {
+                for eb in 0..2 {
+                    let (pa, ta) = ends[a][ea];
+                    let (pb, tb) = ends[b][eb];
+                    if let Some(c) = bridge_cost(
+                        pa,
+                        ta,
+                        branches[a].radius,
+                        pb,
+                        tb,
+                        branches[b].radius,
+                        tp.max_gap,
+                        tp.h,
+                    ) {
+                        cands.push((c, a, ea, b, eb));
+                    }
+                }
+            }
+        }
+    }
+    cands.sort_by(|x, y| {
+        x.0.total_cmp(&y.0)
+            .then((x.1, x.2, x.3, x.4).cmp(&(y.1, y.2, y.3, y.4)))
+    });
+    let mut parent: Vec<usize> = (0..nb).collect();
+    let mut link: Vec<[Option<(usize, usize)>; 2]> = vec![[None, None]; nb];
+    for (_, a, ea, b, eb) in cands {
+        if link[a][ea].is_some() || link[b][eb].is_some() {
+            continue;
+        }
+        let (ra, rb) = (find(&mut parent, a), find(&mut parent, b));
+        if ra == rb {
+            continue;
+        }
+        parent[ra] = rb;
+        link[a][ea] = Some((b, eb));
+        link[b][eb] = Some((a, ea));
+    }
+    let mut visited = vec![false; nb];
+    let mut out = Vec::new();
+    for start in 0..nb {
+        if visited[start] {
+            continue;
+        }
+        // Start from a free end of this group.
+        let e_in = if link[start][0].is_none() {
+            0
+        } else if link[start][1].is_none() {
+            1
+        } else {
+            continue; // interior of a chain; reached from its free end
+        };
+        let mut pts: Vec<V3> = Vec::new();
+        let mut measured: Vec<bool> = Vec::new();
+        let mut rsum = 0.0;
+        let mut wsum = 0.0;
+        let mut c = start;
+        let mut e = e_in;
+        loop {
+            visited[c] = true;
+            let b = &branches[c];
+            let seq: Vec<V3> = if e == 0 {
+                b.pts.clone()
+            } else {
+                b.pts.iter().rev().copied().collect()
+            };
+            if let Some(&last) = pts.last() {
+                let (_, t_prev) = ends_out(&pts);
+                let t_in = ends[c][e].1;
+                for q in bridge_points(last, t_prev, seq[0], t_in, 0.01) {
+                    pts.push(q);
+                    measured.push(false);
+                }
+            }
+            let l = polyline_length(&seq).max(1e-3);
+            rsum += b.radius * l;
+            wsum += l;
+            measured.extend(std::iter::repeat_n(true, seq.len()));
+            pts.extend(seq);
+            let e_out = 1 - e;
+            match link[c][e_out] {
+                Some((c2, e2)) if !visited[c2] => {
+                    c = c2;
+                    e = e2;
+                }
+                _ => break,
+            }
+        }
+        out.push(RawCable {
+            pts,
+            measured,
+            radius: rsum / wsum.max(1e-12),
+        });
+    }
+    out
+}
+
+fn ends_out(pts: &[V3]) -> (V3, V3) {
+    (pts[pts.len() - 1], end_tangent(pts, false, 0.1))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bridges_a_bend_and_keeps_parallel_cables_apart() {
+        // Two parallel lines 5 cm apart, each broken by a 0.3 m gap.
+        let mk = |y: f64, x0: f64, x1: f64| Branch {
+            pts: (0..=((x1 - x0) / 0.02) as usize)
+                .map(|i| [x0 + 0.02 * i as f64, y, 0.5])
+                .collect(),
+            radius: 0.025,
+        };
+        let bs = vec![
+            mk(0.0, 0.0, 1.0),
+            mk(0.05, 0.0, 1.0),
+            mk(0.0, 1.3, 2.0),
+            mk(0.05, 1.3, 2.0),
+        ];
+        let tp = TraceParams {
+            h: 0.04,
+            max_gap: 0.4,
+            sigma_start: 0.8,
+        };
+        let cables = join(&bs, &tp);
+        assert_eq!(cables.len(), 2);
+        for c in &cables {
+            let y = c.pts[0][1];
+            assert!(c.pts.iter().all(|p| (p[1] - y).abs() < 1e-6));
+            assert!(c.measured.iter().filter(|m| !**m).count() >= 25);
+        }
+    }
+}
