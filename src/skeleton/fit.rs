@@ -138,9 +138,9 @@ fn fit_seed(
         r: r0,
     };
     let clip = (3.0 * fp.eps).max(0.25 * r0);
-    let (c1, _, _) = fit_circle_geometric(&q, init, clip, None, 8)?;
+    let (c1, _, _) = fit_circle_geometric(&q, init, clip, None, 6)?;
     let clip2 = (3.0 * fp.eps).max(0.12 * c1.r);
-    let (c, rms, n_in) = fit_circle_geometric(&q, c1, clip2, None, 8)?;
+    let (c, rms, n_in) = fit_circle_geometric(&q, c1, clip2, None, 6)?;
     if c.r < 0.7 * fp.r_min || c.r > 1.3 * fp.r_max {
         return None;
     }
@@ -154,7 +154,8 @@ fn fit_seed(
         .filter(|w| ((w[0] - c.c[0]).hypot(w[1] - c.c[1]) - c.r).abs() < clip2)
         .map(|w| (w[1] - c.c[1]).atan2(w[0] - c.c[0]))
         .collect();
-    if arc_span(&mut angles) < 0.9 {
+    let (span, hole) = arc_stats(&mut angles);
+    if span < 0.9 || hole > 0.35 * span {
         return None;
     }
     Some(AxisPoint {
@@ -165,15 +166,23 @@ fn fit_seed(
     })
 }
 
-/// The angular extent (radians) covered by a set of angles: 2π minus the largest empty gap.
-pub fn arc_span(angles: &mut [f64]) -> f64 {
+/// The angular extent (radians) covered by a set of angles (2π minus the largest empty gap) and the
+/// largest empty gap inside that extent (a sharp edge fitted by a circle leaves one at the corner).
+pub fn arc_stats(angles: &mut [f64]) -> (f64, f64) {
     if angles.len() < 2 {
-        return 0.0;
+        return (0.0, 0.0);
     }
     angles.sort_by(f64::total_cmp);
-    let mut gap = angles[0] + std::f64::consts::TAU - angles[angles.len() - 1];
+    let mut g1 = angles[0] + std::f64::consts::TAU - angles[angles.len() - 1];
+    let mut g2 = 0.0f64;
     for w in angles.windows(2) {
-        gap = gap.max(w[1] - w[0]);
+        let g = w[1] - w[0];
+        if g > g1 {
+            g2 = g1;
+            g1 = g;
+        } else {
+            g2 = g2.max(g);
+        }
     }
-    std::f64::consts::TAU - gap
+    (std::f64::consts::TAU - g1, g2)
 }

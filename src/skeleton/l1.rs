@@ -77,29 +77,34 @@ pub fn l1_medial(q: &[V3], q_dirs: Option<&[V3]>, x0: Vec<V3>, opts: &L1Options)
     for _stage in 0..opts.stages.max(1) {
         for _it in 0..opts.iterations.max(1) {
             let x_index = SpatialIndex::new(&x);
-            // Directionality of the samples.
-            let sd: Vec<(f64, V3)> = x
-                .par_iter()
-                .enumerate()
-                .map(|(i, p)| {
-                    let nb = x_index.within(p, h);
-                    let mut c = Cov::default();
-                    for &k in &nb {
-                        c.add(x[k], theta(dist2(*p, x[k]), h));
-                    }
-                    if nb.len() < 3 {
-                        return (0.0, dirs[i]);
-                    }
-                    let (vals, vecs) = sym_eigen(c.central());
-                    let s = vals[0].max(0.0) / (vals.iter().map(|v| v.max(0.0)).sum::<f64>()).max(1e-300);
-                    (s, vecs[0])
-                })
-                .collect();
-            let new: Vec<(V3, V3)> = x
+            let new: Vec<(V3, V3, f64)> = x
                 .par_iter()
                 .enumerate()
                 .map(|(i, p)| {
                     let xi = *p;
+                    // Directionality and repulsion from the same sample neighbourhood.
+                    let xn = x_index.within(&xi, h);
+                    let mut c = Cov::default();
+                    let mut rep = [0.0; 3];
+                    let mut bd = 0.0;
+                    for &k in &xn {
+                        let w = sub(xi, x[k]);
+                        let r2 = dot(w, w);
+                        c.add(x[k], theta(r2, h));
+                        if k != i {
+                            let r2 = r2.max(1e-12 * h * h);
+                            let b = theta(r2, h) / r2;
+                            rep = add(rep, scale(w, b));
+                            bd += b;
+                        }
+                    }
+                    let (s, pdir) = if xn.len() < 3 {
+                        (0.0, dirs[i])
+                    } else {
+                        let (vals, vecs) = sym_eigen(c.central());
+                        let tot = vals.iter().map(|v| v.max(0.0)).sum::<f64>().max(1e-300);
+                        (vals[0].max(0.0) / tot, vecs[0])
+                    };
                     let di = dirs[i];
                     let has_dir = norm(di) > 0.5;
                     let nb = q_index.within(&xi, h);
@@ -111,51 +116,33 @@ pub fn l1_medial(q: &[V3], q_dirs: Option<&[V3]>, x0: Vec<V3>, opts: &L1Options)
                         let r = r2.sqrt().max(1e-3 * h);
                         let mut a = theta(r2, h) / r * inv_density[j];
                         if let (Some(qd), true) = (q_dirs, has_dir) {
-                            let c = dot(qd[j], di).abs();
-                            a *= (c.powi(8) - 0.1).max(0.0);
+                            let cth = dot(qd[j], di).abs();
+                            a *= (cth.powi(8) - 0.1).max(0.0);
                             dt.add(qd[j], a);
                         }
                         num = add(num, scale(q[j], a));
                         den += a;
                     }
                     if den <= 0.0 {
-                        return (xi, di);
+                        return (xi, di, s);
                     }
                     let mut out = scale(num, 1.0 / den);
-                    let s = sd[i].0;
-                    if opts.mu > 0.0 && s > 0.0 {
-                        let xn = x_index.within(&xi, h);
-                        let mut rep = [0.0; 3];
-                        let mut bd = 0.0;
-                        for &k in &xn {
-                            if k == i {
-                                continue;
-                            }
-                            let w = sub(xi, x[k]);
-                            let r2 = dot(w, w).max(1e-12 * h * h);
-                            let b = theta(r2, h) / r2;
-                            rep = add(rep, scale(w, b));
-                            bd += b;
-                        }
-                        if bd > 0.0 {
-                            out = add(out, scale(rep, opts.mu * s / bd));
-                        }
+                    if opts.mu > 0.0 && s > 0.0 && bd > 0.0 {
+                        out = add(out, scale(rep, opts.mu * s / bd));
                     }
                     let nd = if has_dir && dt.weight() > 0.0 {
                         let (_, vecs) = sym_eigen(dt.raw());
                         vecs[0]
                     } else {
-                        sd[i].1
+                        pdir
                     };
-                    (out, nd)
+                    (out, nd, s)
                 })
                 .collect();
-            for (i, (p, d)) in new.into_iter().enumerate() {
+            for (i, (p, d, s)) in new.into_iter().enumerate() {
                 x[i] = p;
                 dirs[i] = d;
-            }
-            for (i, s) in sd.into_iter().enumerate() {
-                sigma[i] = s.0;
+                sigma[i] = s;
             }
         }
         h += opts.dh;

@@ -69,7 +69,7 @@ pub struct CableOptions {
 impl Default for CableOptions {
     fn default() -> Self {
         CableOptions {
-            min_radius: 0.01,
+            min_radius: 0.015,
             max_radius: 0.08,
             voxel: None,
             max_gap: 0.4,
@@ -102,6 +102,8 @@ pub struct CableReport {
     pub medial_points: usize,
     pub skeleton_points: usize,
     pub branches: usize,
+    /// Wall-clock milliseconds per step.
+    pub timings: Vec<(&'static str, f64)>,
 }
 
 fn validate(opts: &CableOptions) -> Result<()> {
@@ -156,6 +158,7 @@ fn empty_report(params: Option<DerivedParams>, working: usize) -> CableReport {
         medial_points: 0,
         skeleton_points: 0,
         branches: 0,
+        timings: Vec::new(),
     }
 }
 
@@ -166,6 +169,13 @@ pub fn extract_cables_report(
     opts: &CableOptions,
 ) -> Result<CableReport> {
     validate(opts)?;
+    let mut timings: Vec<(&'static str, f64)> = Vec::new();
+    let mut clock = std::time::Instant::now();
+    let mut mark = |name: &'static str| {
+        let now = std::time::Instant::now();
+        timings.push((name, (now - clock).as_secs_f64() * 1000.0));
+        clock = now;
+    };
     let raw: Vec<V3> = interior
         .positions
         .iter()
@@ -189,8 +199,10 @@ pub fn extract_cables_report(
     if pts.len() < 30 {
         return Ok(empty_report(None, pts.len()));
     }
+    mark("voxel");
     let index = SpatialIndex::new(&pts);
     let nrm = prep::normals(&pts, &index, 10);
+    mark("normals");
     let mut thick: Vec<f64> = nrm.iter().map(|n| n.1).filter(|t| t.is_finite()).collect();
     let med_thick = if thick.is_empty() {
         voxel
@@ -200,7 +212,7 @@ pub fn extract_cables_report(
         thick[m]
     };
     let eps = med_thick.max(0.3 * voxel).max(0.0015);
-    let seed_grid = (2.0 * voxel).max(0.015);
+    let seed_grid = (3.0 * voxel).max(0.02);
     let rho = (4.0 * voxel).max(0.025).max(1.2 * opts.min_radius);
     // 2. Medial points (maximum inscribed circles).
     let seeds = prep::voxel_representatives(&pts, seed_grid);
@@ -211,6 +223,7 @@ pub fn extract_cables_report(
         eps,
     };
     let medial = fit::axis_points(&pts, &nrm, &index, &seeds, &fp);
+    mark("medial");
     let mut rs: Vec<f64> = medial.iter().map(|m| m.r).collect();
     let r_low = if rs.is_empty() {
         opts.min_radius
@@ -253,6 +266,7 @@ pub fn extract_cables_report(
             mu: 0.35,
         },
     );
+    mark("l1");
     let q_index = SpatialIndex::new(&q);
     let sk_r: Vec<f64> = sk
         .points
@@ -287,6 +301,7 @@ pub fn extract_cables_report(
     };
     let branches = trace::trace(&sk.points, &sk.dirs, &sk.sigma, &sk_r, &tp);
     let joined = trace::join(&branches, &tp);
+    mark("trace");
     let joined: Vec<trace::RawCable> = joined
         .into_iter()
         .filter(|c| polyline_length(&c.pts) >= 0.5 * opts.min_length)
@@ -299,7 +314,8 @@ pub fn extract_cables_report(
         r_max: opts.max_radius,
         passes: 2,
     };
-    let refined = refine::refine(&joined, &pts, &rp);
+    let refined = refine::refine(&joined, &pts, &index, &rp);
+    mark("refine");
     // 6. Plausibility, ladders, walls.
     let height = (ctx.ceiling_z - ctx.floor_z).abs();
     let mut keep: Vec<refine::Refined> = refined
@@ -326,6 +342,7 @@ pub fn extract_cables_report(
     for (i, c) in cables.iter_mut().enumerate() {
         c.id = format!("C{}", i + 1);
     }
+    mark("finish");
     Ok(CableReport {
         cables,
         params: Some(params),
@@ -333,6 +350,7 @@ pub fn extract_cables_report(
         medial_points: medial.len(),
         skeleton_points: sk.points.len(),
         branches: branches.len(),
+        timings,
     })
 }
 

@@ -5,7 +5,7 @@
 //! first free (local radius), then with the cable's robust radius fixed (the centre of a partial arc
 //! is much better determined when the radius is known). The centre puts the vertex on the true axis.
 
-use super::fit::arc_span;
+use super::fit::arc_stats;
 use super::geom::*;
 use super::trace::{bridge_points, end_tangent, RawCable};
 use crate::cloud::SpatialIndex;
@@ -90,56 +90,54 @@ fn tangent(pts: &[V3], k: usize) -> V3 {
     unit(sub(b, a)).unwrap_or([1.0, 0.0, 0.0])
 }
 
-/// Owner of each surface point: (cable, nearest vertex) when it lies on some cable's tube surface.
-fn ownership(works: &[Work], pts: &[V3], eps: f64) -> Vec<Option<(u32, u32)>> {
-    let mut verts = Vec::new();
-    let mut tag = Vec::new();
-    for (c, w) in works.iter().enumerate() {
-        for (k, p) in w.pts.iter().enumerate() {
-            verts.push(*p);
-            tag.push((c as u32, k as u32));
-        }
-    }
-    if verts.is_empty() {
-        return vec![None; pts.len()];
-    }
-    let vindex = SpatialIndex::new(&verts);
-    pts.par_iter()
-        .map(|p| {
-            let nn = vindex.nearest(p, 8);
-            let mut best: Option<(f64, u32, u32)> = None;
-            for (vi, _) in nn {
-                let (c, k) = tag[vi];
-                let w = &works[c as usize];
-                let k = k as usize;
+/// Owner of each surface point: (cable, nearest vertex) when it lies on some cable's tube surface
+/// (the cable with the smallest |axis distance − radius| wins).
+fn ownership(works: &[Work], pts: &[V3], index: &SpatialIndex, eps: f64) -> Vec<Option<(u32, u32)>> {
+    let cands: Vec<Vec<(u32, f64, u32, u32)>> = works
+        .par_iter()
+        .enumerate()
+        .map(|(c, w)| {
+            let r = w.radius;
+            let reach = 1.6 * r + 3.0 * eps;
+            let tol = (3.0 * eps).max(0.35 * r);
+            let n = w.pts.len();
+            let mut out = Vec::new();
+            for k in 0..n {
                 let lo = k.saturating_sub(1);
-                let hi = (k + 1).min(w.pts.len() - 1);
-                let mut d = f64::INFINITY;
-                for s in lo..hi {
-                    d = d.min(point_segment(*p, w.pts[s], w.pts[s + 1]).0);
-                }
-                if lo == hi {
-                    d = dist(*p, w.pts[k]);
-                }
-                let r = w.radius;
-                if d > 1.6 * r + 3.0 * eps {
-                    continue;
-                }
-                let res = (d - r).abs();
-                if res > (3.0 * eps).max(0.35 * r) {
-                    continue;
-                }
-                if best.is_none_or(|b| res < b.0) {
-                    best = Some((res, c, k as u32));
+                let hi = (k + 1).min(n - 1);
+                for i in index.within(&w.pts[k], reach) {
+                    let p = pts[i];
+                    let mut d = f64::INFINITY;
+                    for s in lo..hi {
+                        d = d.min(point_segment(p, w.pts[s], w.pts[s + 1]).0);
+                    }
+                    if lo == hi {
+                        d = dist(p, w.pts[k]);
+                    }
+                    let res = (d - r).abs();
+                    if res <= tol {
+                        let score = res + 0.05 * dist(p, w.pts[k]);
+                        out.push((i as u32, score, c as u32, k as u32));
+                    }
                 }
             }
-            best.map(|b| (b.1, b.2))
+            out
         })
-        .collect()
+        .collect();
+    let mut best: Vec<Option<(f64, u32, u32)>> = vec![None; pts.len()];
+    for list in &cands {
+        for &(i, score, c, k) in list {
+            let b = &mut best[i as usize];
+            if b.is_none_or(|b| score < b.0) {
+                *b = Some((score, c, k));
+            }
+        }
+    }
+    best.into_iter().map(|b| b.map(|b| (b.1, b.2))).collect()
 }
 
 /// Refines every cable.
-pub fn refine(raw: &[RawCable], pts: &[V3], rp: &RefineParams) -> Vec<Refined> {
+pub fn refine(raw: &[RawCable], pts: &[V3], index: &SpatialIndex, rp: &RefineParams) -> Vec<Refined> {
     let mut works: Vec<Work> = raw
         .iter()
         .map(|r| {
@@ -151,7 +149,7 @@ pub fn refine(raw: &[RawCable], pts: &[V3], rp: &RefineParams) -> Vec<Refined> {
     let mut fitted_frac = vec![0.0; works.len()];
     let mut support = vec![0usize; works.len()];
     for _pass in 0..rp.passes.max(1) {
-        let owner = ownership(&works, pts, rp.eps);
+        let owner = ownership(&works, pts, index, rp.eps);
         // Owned points per cable and vertex.
         let mut per: Vec<Vec<Vec<usize>>> = works.iter().map(|w| vec![Vec::new(); w.pts.len()]).collect();
         for (i, o) in owner.iter().enumerate() {
@@ -212,7 +210,8 @@ fn refine_one(w: &Work, per_v: &[Vec<usize>], pts: &[V3], rp: &RefineParams) -> 
             .filter(|p| ((p[0] - c.c[0]).hypot(p[1] - c.c[1]) - c.r).abs() < cl)
             .map(|p| (p[1] - c.c[1]).atan2(p[0] - c.c[0]))
             .collect();
-        arc_span(&mut ang) >= 1.0
+        let (span, hole) = arc_stats(&mut ang);
+        span >= 1.0 && hole <= 0.3 * span
     };
     // Free fits: local radius.
     let free: Vec<Option<(Circle, usize)>> = sections
