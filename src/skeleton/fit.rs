@@ -149,13 +149,29 @@ fn fit_seed(
     if seed_res > clip2 || rms > (1.6 * fp.eps).max(0.06 * c.r) || n_in < 8 || 2 * n_in < nb.len() {
         return None;
     }
-    let mut angles: Vec<f64> = q
-        .iter()
-        .filter(|w| ((w[0] - c.c[0]).hypot(w[1] - c.c[1]) - c.r).abs() < clip2)
-        .map(|w| (w[1] - c.c[1]).atan2(w[0] - c.c[0]))
-        .collect();
+    let mut angles = Vec::with_capacity(q.len());
+    let mut normal_angles = Vec::with_capacity(q.len());
+    for (w, &j) in q.iter().zip(&nb) {
+        if ((w[0] - c.c[0]).hypot(w[1] - c.c[1]) - c.r).abs() >= clip2 {
+            continue;
+        }
+        angles.push((w[1] - c.c[1]).atan2(w[0] - c.c[0]));
+        // The surface normal, oriented away from the centre: radial on a tube; on a sharp edge
+        // fitted by a circle the normals bunch at the two face directions instead.
+        let n = nrm[j].0;
+        let (mut a, mut b) = (dot(n, u), dot(n, v));
+        if a * (w[0] - c.c[0]) + b * (w[1] - c.c[1]) < 0.0 {
+            a = -a;
+            b = -b;
+        }
+        normal_angles.push(b.atan2(a));
+    }
     let (span, hole) = arc_stats(&mut angles);
     if span < 0.9 || hole > 0.35 * span {
+        return None;
+    }
+    let (nspan, nhole) = arc_stats(&mut normal_angles);
+    if nspan < 0.6 * span || nhole > 0.3 * nspan {
         return None;
     }
     Some(AxisPoint {

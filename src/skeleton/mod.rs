@@ -16,7 +16,6 @@
 pub mod fit;
 pub mod geom;
 pub mod l1;
-pub mod metrics;
 pub mod prep;
 pub mod refine;
 pub mod synth;

@@ -9,9 +9,9 @@
 //! - ghost fraction: the fraction of reconstructed centreline length farther than 3 cm from every
 //!   true centreline.
 
-use super::geom::*;
 use crate::pipeline::types::Cable;
 use crate::sample::truth::TruthCable;
+use crate::skeleton::geom::*;
 use serde::{Deserialize, Serialize};
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
