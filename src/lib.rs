@@ -22,6 +22,7 @@ pub mod progress;
 pub mod rng;
 pub mod sample;
 pub mod segment;
+pub mod skeleton;
 pub mod types;
 
 pub use cloud::{Bounds, PointCloud};
