@@ -44,7 +44,14 @@ impl Geometry {
 
     /// [minx, maxx, miny, maxy, minz, maxz], or None when empty.
     pub fn envelope(&self) -> Option<[f64; 6]> {
-        let mut e = [f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY];
+        let mut e = [
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        ];
         let mut any = false;
         self.for_each_point(&mut |p| {
             any = true;
@@ -127,7 +134,10 @@ impl Geometry {
     /// Decodes a GeoPackage blob (any byte order, with or without envelope, 2D or Z).
     pub fn from_gpkg(blob: &[u8]) -> Result<Geometry> {
         let h = Header::parse(blob).ok_or_else(|| bad("not a GeoPackage geometry blob"))?;
-        let mut r = Reader { b: blob, pos: h.wkb_offset };
+        let mut r = Reader {
+            b: blob,
+            pos: h.wkb_offset,
+        };
         r.geometry()
     }
 }
@@ -157,12 +167,20 @@ impl Header {
         let empty = (flags >> 4) & 1 == 1;
         let rd_i32 = |s: &[u8]| {
             let a = [s[0], s[1], s[2], s[3]];
-            if le { i32::from_le_bytes(a) } else { i32::from_be_bytes(a) }
+            if le {
+                i32::from_le_bytes(a)
+            } else {
+                i32::from_be_bytes(a)
+            }
         };
         let rd_f64 = |s: &[u8]| {
             let mut a = [0u8; 8];
             a.copy_from_slice(&s[..8]);
-            if le { f64::from_le_bytes(a) } else { f64::from_be_bytes(a) }
+            if le {
+                f64::from_le_bytes(a)
+            } else {
+                f64::from_be_bytes(a)
+            }
         };
         let srs_id = rd_i32(&b[4..8]);
         let n = match ind {
@@ -176,7 +194,12 @@ impl Header {
             return None;
         }
         let envelope = (n >= 4).then(|| {
-            [rd_f64(&b[8..]), rd_f64(&b[16..]), rd_f64(&b[24..]), rd_f64(&b[32..])]
+            [
+                rd_f64(&b[8..]),
+                rd_f64(&b[16..]),
+                rd_f64(&b[24..]),
+                rd_f64(&b[32..]),
+            ]
         });
         Some(Header {
             srs_id,
@@ -194,20 +217,31 @@ struct Reader<'a> {
 
 impl Reader<'_> {
     fn take(&mut self, n: usize) -> Result<&[u8]> {
-        let s = self.b.get(self.pos..self.pos + n).ok_or_else(|| bad("truncated WKB"))?;
+        let s = self
+            .b
+            .get(self.pos..self.pos + n)
+            .ok_or_else(|| bad("truncated WKB"))?;
         self.pos += n;
         Ok(s)
     }
     fn u32(&mut self, le: bool) -> Result<u32> {
         let s = self.take(4)?;
         let a = [s[0], s[1], s[2], s[3]];
-        Ok(if le { u32::from_le_bytes(a) } else { u32::from_be_bytes(a) })
+        Ok(if le {
+            u32::from_le_bytes(a)
+        } else {
+            u32::from_be_bytes(a)
+        })
     }
     fn f64(&mut self, le: bool) -> Result<f64> {
         let s = self.take(8)?;
         let mut a = [0u8; 8];
         a.copy_from_slice(s);
-        Ok(if le { f64::from_le_bytes(a) } else { f64::from_be_bytes(a) })
+        Ok(if le {
+            f64::from_le_bytes(a)
+        } else {
+            f64::from_be_bytes(a)
+        })
     }
     fn point(&mut self, le: bool, z: bool) -> Result<[f64; 3]> {
         let x = self.f64(le)?;
@@ -283,8 +317,14 @@ pub fn blob_envelope(blob: &[u8]) -> Option<[f64; 4]> {
 pub fn register_functions(conn: &rusqlite::Connection) -> rusqlite::Result<()> {
     use rusqlite::functions::FunctionFlags;
     use rusqlite::types::ValueRef;
-    let flags = FunctionFlags::SQLITE_UTF8 | FunctionFlags::SQLITE_DETERMINISTIC | FunctionFlags::SQLITE_INNOCUOUS;
-    for (name, k) in [("ST_MinX", 0usize), ("ST_MaxX", 1), ("ST_MinY", 2), ("ST_MaxY", 3)] {
+    let flags =
+        FunctionFlags::SQLITE_UTF8 | FunctionFlags::SQLITE_DETERMINISTIC | FunctionFlags::SQLITE_INNOCUOUS;
+    for (name, k) in [
+        ("ST_MinX", 0usize),
+        ("ST_MaxX", 1),
+        ("ST_MinY", 2),
+        ("ST_MaxY", 3),
+    ] {
         conn.create_scalar_function(name, 1, flags, move |ctx| {
             Ok(match ctx.get_raw(0) {
                 ValueRef::Blob(b) => blob_envelope(b).map(|e| e[k]),

@@ -1,0 +1,472 @@
+//! Network topology: which port of one well joins which port of another (a duct), and how the
+//! links chain cables into runs through several wells.
+//!
+//! Matching works in two steps. A pair of ports (p in well A, q in well B) is a *candidate* when a
+//! straight duct could join them: both face each other (the horizontal line p→q within
+//! `max_angle_deg` of p's outward direction, and q→p of q's), the slope and radii agree, and the
+//! line does not pass through a third well. Then, per pair of wells, the candidates are matched one
+//! to one as a *bundle*: ports are placed in the duct's cross-section (lateral offset, height) and
+//! paired so that the cross-sections agree (a duct bank keeps its layout from one well to the
+//! next); a pair whose cross-section residual exceeds `bundle_tolerance` is dropped. Finally the
+//! best pairs win greedily over all well pairs, so every port has at most one link.
+
+use super::assets::{CableAsset, CableRun, LinkAsset, PortAsset};
+use super::build::seg_dist;
+use serde::{Deserialize, Serialize};
+use std::collections::{BTreeMap, HashMap, HashSet};
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct LinkOptions {
+    /// Longest duct (horizontal metres) between two ports.
+    pub max_distance: f64,
+    /// Largest angle between a port's outward direction and the duct line (degrees, in plan).
+    pub max_angle_deg: f64,
+    /// Largest duct slope |ΔH| / distance.
+    pub max_slope: f64,
+    /// Radii agree when |ra − rb| ≤ max(radius_abs_tol, radius_rel_tol · max(ra, rb)).
+    pub radius_abs_tol: f64,
+    pub radius_rel_tol: f64,
+    /// Largest mismatch of a port's place in the duct cross-section between the two wells (m).
+    pub bundle_tolerance: f64,
+    /// Links below this confidence are not stored.
+    pub min_confidence: f64,
+}
+
+impl Default for LinkOptions {
+    fn default() -> Self {
+        LinkOptions {
+            max_distance: 150.0,
+            max_angle_deg: 12.0,
+            max_slope: 0.15,
+            radius_abs_tol: 0.01,
+            radius_rel_tol: 0.35,
+            bundle_tolerance: 0.12,
+            min_confidence: 0.05,
+        }
+    }
+}
+
+/// A link found by matching.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FoundLink {
+    pub port_a: String,
+    pub port_b: String,
+    pub well_a: String,
+    pub well_b: String,
+    pub confidence: f64,
+    pub distance: f64,
+    /// The larger of the two ports' angles to the duct line (degrees).
+    pub angle_deg: f64,
+    /// Cross-section residual (m).
+    pub offset: f64,
+}
+
+/// Canonical id of the link between two ports (order-independent).
+pub fn link_id(a: &str, b: &str) -> String {
+    let (x, y) = if a <= b { (a, b) } else { (b, a) };
+    format!("L:{x}={y}")
+}
+
+fn unit2(v: [f64; 2]) -> Option<[f64; 2]> {
+    let n = (v[0] * v[0] + v[1] * v[1]).sqrt();
+    (n > 1e-9).then(|| [v[0] / n, v[1] / n])
+}
+
+fn angle_deg(a: [f64; 2], b: [f64; 2]) -> f64 {
+    (a[0] * b[0] + a[1] * b[1]).clamp(-1.0, 1.0).acos().to_degrees()
+}
+
+fn segments_cross(p1: [f64; 2], p2: [f64; 2], q1: [f64; 2], q2: [f64; 2]) -> bool {
+    let o =
+        |a: [f64; 2], b: [f64; 2], c: [f64; 2]| (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]);
+    let d1 = o(q1, q2, p1);
+    let d2 = o(q1, q2, p2);
+    let d3 = o(p1, p2, q1);
+    let d4 = o(p1, p2, q2);
+    (d1 > 0.0) != (d2 > 0.0) && (d3 > 0.0) != (d4 > 0.0)
+}
+
+/// True when the segment a–b enters the polygon (crosses its boundary or lies inside it).
+fn segment_hits_polygon(poly: &[[f64; 2]], a: [f64; 2], b: [f64; 2]) -> bool {
+    let n = poly.len();
+    if super::build::point_in_polygon(poly, a) || super::build::point_in_polygon(poly, b) {
+        return true;
+    }
+    (0..n).any(|i| segments_cross(a, b, poly[i], poly[(i + 1) % n]))
+}
+
+struct Candidate {
+    p: usize,
+    q: usize,
+    distance: f64,
+    angle: f64,
+    dradius: f64,
+}
+
+/// Finds duct links between ports of different wells.
+///
+/// `footprints` holds every well's outline (for the "a duct does not pass through a third well"
+/// rule); `fixed` are user-confirmed links (their ports are not matched again) and `rejected`
+/// pairs the user unlinked (never proposed again).
+pub fn find_links(
+    ports: &[PortAsset],
+    footprints: &BTreeMap<String, Vec<[f64; 2]>>,
+    fixed: &[(String, String)],
+    rejected: &HashSet<String>,
+    opts: &LinkOptions,
+) -> Vec<FoundLink> {
+    let taken: HashSet<&str> = fixed.iter().flat_map(|(a, b)| [a.as_str(), b.as_str()]).collect();
+    let usable: Vec<usize> = (0..ports.len())
+        .filter(|&i| {
+            !taken.contains(ports[i].id.as_str())
+                && unit2([ports[i].direction[0], ports[i].direction[1]]).is_some()
+        })
+        .collect();
+    // Uniform grid over port positions, cell = max distance.
+    let cell = opts.max_distance.max(1.0);
+    let key = |p: &[f64; 3]| ((p[0] / cell).floor() as i64, (p[1] / cell).floor() as i64);
+    let mut grid: HashMap<(i64, i64), Vec<usize>> = HashMap::new();
+    for &i in &usable {
+        grid.entry(key(&ports[i].position)).or_default().push(i);
+    }
+    let boxes: Vec<(&String, [f64; 4], &Vec<[f64; 2]>)> = footprints
+        .iter()
+        .filter(|(_, f)| f.len() >= 3)
+        .map(|(id, f)| {
+            let mut b = [f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY];
+            for p in f {
+                b[0] = b[0].min(p[0]);
+                b[1] = b[1].max(p[0]);
+                b[2] = b[2].min(p[1]);
+                b[3] = b[3].max(p[1]);
+            }
+            (id, b, f)
+        })
+        .collect();
+    let cos_max = opts.max_angle_deg.to_radians().cos();
+    let mut cands: Vec<Candidate> = Vec::new();
+    for &i in &usable {
+        let p = &ports[i];
+        let (kx, ky) = key(&p.position);
+        let pd = match unit2([p.direction[0], p.direction[1]]) {
+            Some(d) => d,
+            None => continue,
+        };
+        for dx in -1..=1 {
+            for dy in -1..=1 {
+                let Some(list) = grid.get(&(kx + dx, ky + dy)) else {
+                    continue;
+                };
+                for &j in list {
+                    if j <= i {
+                        continue;
+                    }
+                    let q = &ports[j];
+                    if q.well_id == p.well_id || rejected.contains(&link_id(&p.id, &q.id)) {
+                        continue;
+                    }
+                    let d = [q.position[0] - p.position[0], q.position[1] - p.position[1]];
+                    let dist = (d[0] * d[0] + d[1] * d[1]).sqrt();
+                    if !(dist > 0.05 && dist <= opts.max_distance) {
+                        continue;
+                    }
+                    let u = [d[0] / dist, d[1] / dist];
+                    let qd = match unit2([q.direction[0], q.direction[1]]) {
+                        Some(d) => d,
+                        None => continue,
+                    };
+                    let cp = pd[0] * u[0] + pd[1] * u[1];
+                    let cq = -(qd[0] * u[0] + qd[1] * u[1]);
+                    if cp < cos_max || cq < cos_max {
+                        continue;
+                    }
+                    let dh = q.position[2] - p.position[2];
+                    if dh.abs() > opts.max_slope * dist + 0.05 {
+                        continue;
+                    }
+                    let dr = (p.radius - q.radius).abs();
+                    if dr
+                        > opts
+                            .radius_abs_tol
+                            .max(opts.radius_rel_tol * p.radius.max(q.radius))
+                    {
+                        continue;
+                    }
+                    let a = [p.position[0], p.position[1]];
+                    let b = [q.position[0], q.position[1]];
+                    let sb = [a[0].min(b[0]), a[0].max(b[0]), a[1].min(b[1]), a[1].max(b[1])];
+                    let blocked = boxes.iter().any(|(id, bb, poly)| {
+                        **id != p.well_id
+                            && **id != q.well_id
+                            && bb[0] <= sb[1]
+                            && bb[1] >= sb[0]
+                            && bb[2] <= sb[3]
+                            && bb[3] >= sb[2]
+                            && segment_hits_polygon(poly, a, b)
+                    });
+                    if blocked {
+                        continue;
+                    }
+                    let angle = angle_deg(pd, u).max(angle_deg(qd, [-u[0], -u[1]]));
+                    cands.push(Candidate {
+                        p: i,
+                        q: j,
+                        distance: dist,
+                        angle,
+                        dradius: dr,
+                    });
+                }
+            }
+        }
+    }
+    // Per well pair: bundle matching in the duct cross-section.
+    let mut groups: BTreeMap<(String, String), Vec<usize>> = BTreeMap::new();
+    for (k, c) in cands.iter().enumerate() {
+        let (a, b) = (&ports[c.p].well_id, &ports[c.q].well_id);
+        let g = if a <= b {
+            (a.clone(), b.clone())
+        } else {
+            (b.clone(), a.clone())
+        };
+        groups.entry(g).or_default().push(k);
+    }
+    struct Scored {
+        cand: usize,
+        offset: f64,
+        score: f64,
+    }
+    let mut scored: Vec<Scored> = Vec::new();
+    for ((wa, _), ks) in &groups {
+        // Orient: side A = ports of well `wa`.
+        let side = |k: usize| -> (usize, usize) {
+            let c = &cands[k];
+            if &ports[c.p].well_id == wa {
+                (c.p, c.q)
+            } else {
+                (c.q, c.p)
+            }
+        };
+        let mut pa: Vec<usize> = ks.iter().map(|&k| side(k).0).collect();
+        let mut pb: Vec<usize> = ks.iter().map(|&k| side(k).1).collect();
+        pa.sort_unstable();
+        pa.dedup();
+        pb.sort_unstable();
+        pb.dedup();
+        let mean = |v: &[usize]| {
+            let n = v.len() as f64;
+            let s = v.iter().fold([0.0; 3], |s, &i| {
+                let p = ports[i].position;
+                [s[0] + p[0], s[1] + p[1], s[2] + p[2]]
+            });
+            [s[0] / n, s[1] / n, s[2] / n]
+        };
+        let ca = mean(&pa);
+        let cb = mean(&pb);
+        let Some(u) = unit2([cb[0] - ca[0], cb[1] - ca[1]]) else {
+            continue;
+        };
+        let v = [-u[1], u[0]];
+        // cross-section coordinates relative to each side's centroid
+        let xs = |i: usize, c: [f64; 3]| {
+            let p = ports[i].position;
+            [(p[0] - c[0]) * v[0] + (p[1] - c[1]) * v[1], p[2] - c[2]]
+        };
+        // translation between the two cross-sections, refined from the matches
+        let mut shift = [0.0, 0.0];
+        let mut chosen: Vec<(usize, f64)> = Vec::new();
+        for _round in 0..3 {
+            let mut pairs: Vec<(f64, usize)> = ks
+                .iter()
+                .map(|&k| {
+                    let (i, j) = side(k);
+                    let a = xs(i, ca);
+                    let b = xs(j, cb);
+                    let r = ((b[0] - a[0] - shift[0]).powi(2) + (b[1] - a[1] - shift[1]).powi(2)).sqrt();
+                    (r, k)
+                })
+                .collect();
+            pairs.sort_by(|x, y| x.0.total_cmp(&y.0));
+            let mut used: HashSet<usize> = HashSet::new();
+            chosen.clear();
+            for (r, k) in pairs {
+                let (i, j) = side(k);
+                if used.contains(&i) || used.contains(&j) {
+                    continue;
+                }
+                used.insert(i);
+                used.insert(j);
+                chosen.push((k, r));
+            }
+            if chosen.is_empty() {
+                break;
+            }
+            let n = chosen.len() as f64;
+            let mut s = [0.0, 0.0];
+            for &(k, _) in &chosen {
+                let (i, j) = side(k);
+                let a = xs(i, ca);
+                let b = xs(j, cb);
+                s[0] += b[0] - a[0];
+                s[1] += b[1] - a[1];
+            }
+            shift = [s[0] / n, s[1] / n];
+        }
+        for (k, r) in chosen {
+            if r > opts.bundle_tolerance {
+                continue;
+            }
+            let c = &cands[k];
+            let sa = opts.max_angle_deg / 2.0;
+            let sr = opts.bundle_tolerance / 2.0;
+            let srad = opts
+                .radius_abs_tol
+                .max(0.2 * ports[c.p].radius.max(ports[c.q].radius));
+            let conf =
+                (-0.5 * ((c.angle / sa).powi(2) + (r / sr).powi(2) + (c.dradius / srad).powi(2))).exp();
+            scored.push(Scored {
+                cand: k,
+                offset: r,
+                score: conf * (1.0 - 0.2 * c.distance / opts.max_distance),
+            });
+        }
+    }
+    scored.sort_by(|a, b| b.score.total_cmp(&a.score));
+    let mut used: HashSet<usize> = HashSet::new();
+    let mut out = Vec::new();
+    for s in scored {
+        let c = &cands[s.cand];
+        if used.contains(&c.p) || used.contains(&c.q) {
+            continue;
+        }
+        let sa = opts.max_angle_deg / 2.0;
+        let sr = opts.bundle_tolerance / 2.0;
+        let srad = opts
+            .radius_abs_tol
+            .max(0.2 * ports[c.p].radius.max(ports[c.q].radius));
+        let confidence =
+            (-0.5 * ((c.angle / sa).powi(2) + (s.offset / sr).powi(2) + (c.dradius / srad).powi(2))).exp();
+        if confidence < opts.min_confidence {
+            continue;
+        }
+        used.insert(c.p);
+        used.insert(c.q);
+        let (p, q) = if ports[c.p].id <= ports[c.q].id {
+            (&ports[c.p], &ports[c.q])
+        } else {
+            (&ports[c.q], &ports[c.p])
+        };
+        out.push(FoundLink {
+            port_a: p.id.clone(),
+            port_b: q.id.clone(),
+            well_a: p.well_id.clone(),
+            well_b: q.well_id.clone(),
+            confidence,
+            distance: c.distance,
+            angle_deg: c.angle,
+            offset: s.offset,
+        });
+    }
+    out.sort_by(|a, b| a.port_a.cmp(&b.port_a));
+    out
+}
+
+/// Chains cables through links into runs (≥ 2 cables). A cable continues through the port at its
+/// other end; run ids are `RUN:<first cable>` with the run oriented so its first cable id sorts
+/// before its last. Cycles start at their smallest cable id.
+pub fn chain_runs(cables: &[CableAsset], ports: &[PortAsset], links: &[LinkAsset]) -> Vec<CableRun> {
+    let cable_well: HashMap<&str, &str> = cables
+        .iter()
+        .map(|c| (c.id.as_str(), c.well_id.as_str()))
+        .collect();
+    let port_cable: HashMap<&str, &str> = ports
+        .iter()
+        .filter(|p| cable_well.contains_key(p.cable_id.as_str()))
+        .map(|p| (p.id.as_str(), p.cable_id.as_str()))
+        .collect();
+    let mut other: HashMap<&str, &str> = HashMap::new();
+    for l in links {
+        if port_cable.contains_key(l.port_a.as_str()) && port_cable.contains_key(l.port_b.as_str()) {
+            other.insert(l.port_a.as_str(), l.port_b.as_str());
+            other.insert(l.port_b.as_str(), l.port_a.as_str());
+        }
+    }
+    // each cable's linked ports, sorted for determinism
+    let mut linked: HashMap<&str, Vec<&str>> = HashMap::new();
+    for (&p, &c) in &port_cable {
+        if other.contains_key(p) {
+            linked.entry(c).or_default().push(p);
+        }
+    }
+    for v in linked.values_mut() {
+        v.sort_unstable();
+    }
+    let mut ids: Vec<&str> = linked.keys().copied().collect();
+    ids.sort_unstable();
+    let mut visited: HashSet<&str> = HashSet::new();
+    let mut runs = Vec::new();
+    // open chains from their ends first, then cycles
+    for pass in 0..2 {
+        for &c in &ids {
+            if visited.contains(c) {
+                continue;
+            }
+            let degree = linked.get(c).map_or(0, |v| v.len());
+            if pass == 0 && degree != 1 {
+                continue;
+            }
+            let mut chain = walk(c, &linked, &other, &port_cable, &mut visited);
+            if chain.len() < 2 {
+                continue;
+            }
+            if chain.first() > chain.last() {
+                chain.reverse();
+            }
+            runs.push(CableRun {
+                id: format!("RUN:{}", chain[0]),
+                wells: chain
+                    .iter()
+                    .map(|c| cable_well.get(c.as_str()).copied().unwrap_or("").to_string())
+                    .collect(),
+                cables: chain,
+            });
+        }
+    }
+    runs.sort_by(|a, b| a.id.cmp(&b.id));
+    runs
+}
+
+fn walk<'a>(
+    start: &'a str,
+    linked: &HashMap<&'a str, Vec<&'a str>>,
+    other: &HashMap<&'a str, &'a str>,
+    port_cable: &HashMap<&'a str, &'a str>,
+    visited: &mut HashSet<&'a str>,
+) -> Vec<String> {
+    let mut chain = vec![start.to_string()];
+    visited.insert(start);
+    let mut cur = start;
+    let mut came_in: Option<&str> = None;
+    loop {
+        let out_port = linked
+            .get(cur)
+            .and_then(|v| v.iter().copied().find(|p| Some(*p) != came_in));
+        let Some(op) = out_port else { break };
+        let Some(&q) = other.get(op) else { break };
+        let Some(&qc) = port_cable.get(q) else { break };
+        if visited.contains(qc) {
+            break;
+        }
+        visited.insert(qc);
+        chain.push(qc.to_string());
+        cur = qc;
+        came_in = Some(q);
+    }
+    chain
+}
+
+/// Minimum distance from a point to a polyline (plan), used for diagnostics.
+pub fn polyline_distance(line: &[[f64; 2]], q: [f64; 2]) -> f64 {
+    line.windows(2)
+        .map(|w| seg_dist(w[0], w[1], q))
+        .fold(f64::INFINITY, f64::min)
+}
