@@ -23,3 +23,5 @@ pub use cloud::{Bounds, PointCloud};
 pub use error::{Error, Position, Result};
 pub use progress::Progress;
 pub use types::{Neck, WellKind};
+pub mod export;
+pub mod model;

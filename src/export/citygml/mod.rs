@@ -1,0 +1,1 @@
+//! CityGML export (in progress).
