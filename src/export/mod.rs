@@ -312,13 +312,11 @@ pub fn prepare<'a>(set: &'a AssetSet, chamber: &ChamberOptions) -> Result<Prepar
 
 /// Makes XML `gml:id`s (NCName) from asset ids: unique, stable for the same input, readable.
 #[derive(Debug, Default)]
-#[allow(dead_code)]
 pub(crate) struct XmlIds {
     used: HashMap<String, usize>,
     by_key: BTreeMap<(String, String), String>,
 }
 
-#[allow(dead_code)]
 impl XmlIds {
     /// The id for asset `id` of kind `prefix` ("W", "C", "P", ...).
     pub fn get(&mut self, prefix: &str, id: &str) -> String {
@@ -347,7 +345,6 @@ impl XmlIds {
 }
 
 /// Formats a coordinate with at most `decimals` decimals, without trailing zeros.
-#[allow(dead_code)]
 pub(crate) fn fmt_num(out: &mut String, v: f64, decimals: usize) {
     use std::fmt::Write;
     let start = out.len();

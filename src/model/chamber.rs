@@ -11,7 +11,8 @@ use crate::error::{Error, Result};
 pub struct ChamberOptions {
     /// Segments of the neck circle.
     pub neck_segments: usize,
-    /// Outline vertices closer than this (metres) are merged.
+    /// Outline vertices closer than this (metres) are merged (1 mm: below what a scan resolves, and
+    /// above the 0.1 mm resolution of the CityGML coordinates).
     pub tolerance: f64,
 }
 
@@ -19,7 +20,7 @@ impl Default for ChamberOptions {
     fn default() -> Self {
         ChamberOptions {
             neck_segments: 32,
-            tolerance: 1e-4,
+            tolerance: 1e-3,
         }
     }
 }
