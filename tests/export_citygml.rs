@@ -11,7 +11,10 @@ use wellbim::export::sample::sample_network;
 fn citygml_both_versions_validate_clean_and_are_deterministic() {
     let dir = out_dir("citygml");
     let set = sample_network(3);
-    for (v, name) in [(CityGmlVersion::V2Utility, "net_cg2.gml"), (CityGmlVersion::V3, "net_cg3.gml")] {
+    for (v, name) in [
+        (CityGmlVersion::V2Utility, "net_cg2.gml"),
+        (CityGmlVersion::V3, "net_cg3.gml"),
+    ] {
         let opts = CityGmlOptions {
             version: v,
             ..Default::default()
@@ -23,7 +26,11 @@ fn citygml_both_versions_validate_clean_and_are_deterministic() {
         assert_eq!(st.ports, 7);
         assert_eq!(st.links, 2);
         let (again, _) = citygml::to_string(&set, &opts).unwrap();
-        assert_eq!(std::fs::read_to_string(&p).unwrap(), again, "CityGML must be deterministic");
+        assert_eq!(
+            std::fs::read_to_string(&p).unwrap(),
+            again,
+            "CityGML must be deterministic"
+        );
         assert!(again.contains("urn:ogc:def:crs:EPSG::4547"));
         validate(&p);
     }

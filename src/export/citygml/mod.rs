@@ -134,10 +134,13 @@ pub(crate) fn srs_name(prep: &Prepared) -> String {
 pub(crate) fn xs_date(s: &str) -> Option<&str> {
     let b = s.as_bytes();
     let ok = b.len() >= 10
-        && b[..10]
-            .iter()
-            .enumerate()
-            .all(|(i, c)| if i == 4 || i == 7 { *c == b'-' } else { c.is_ascii_digit() });
+        && b[..10].iter().enumerate().all(|(i, c)| {
+            if i == 4 || i == 7 {
+                *c == b'-'
+            } else {
+                c.is_ascii_digit()
+            }
+        });
     ok.then(|| &s[..10])
 }
 
@@ -160,7 +163,12 @@ pub(crate) fn envelope(out: &mut String, prep: &Prepared, gml_prefix_dims: bool)
 
 /// Writes the polygons of a solid's faces as `<gml:surfaceMember>`s; `poly_id` gives each polygon's
 /// gml:id (CityGML 3.0 / GML 3.2 requires one).
-pub(crate) fn surface_members(out: &mut String, solid: &crate::model::PolySolid, indent: &str, poly_id: Option<&str>) {
+pub(crate) fn surface_members(
+    out: &mut String,
+    solid: &crate::model::PolySolid,
+    indent: &str,
+    poly_id: Option<&str>,
+) {
     for (k, f) in solid.faces.iter().enumerate() {
         out.push_str(indent);
         out.push_str("<gml:surfaceMember><gml:Polygon");

@@ -81,14 +81,20 @@ pub fn build(prep: &Prepared, opts: &CityGmlOptions) -> String {
     out.push_str("</gml:name>\n");
     envelope(&mut out, prep, true);
     let net_id = ids.get("NET", "wellbim");
-    let _ = writeln!(out, "  <core:cityObjectMember>\n    <utility:Network gml:id=\"{net_id}\">");
+    let _ = writeln!(
+        out,
+        "  <core:cityObjectMember>\n    <utility:Network gml:id=\"{net_id}\">"
+    );
     out.push_str("      <gml:name>");
     esc(&mut out, &opts.name);
     out.push_str("</gml:name>\n");
     // runs as sub-networks referring to their members
     for r in &prep.runs {
         let rid = ids.get("RUN", &r.asset.id);
-        let _ = writeln!(out, "      <utility:subNetwork>\n        <utility:Network gml:id=\"{rid}\">");
+        let _ = writeln!(
+            out,
+            "      <utility:subNetwork>\n        <utility:Network gml:id=\"{rid}\">"
+        );
         let _ = writeln!(out, "          <gml:name>{}</gml:name>", escaped(&r.asset.id));
         for &w in &r.wells {
             let id = ids.get("W", &prep.wells[w].asset.id);
@@ -110,7 +116,10 @@ pub fn build(prep: &Prepared, opts: &CityGmlOptions) -> String {
     for (wi, w) in prep.wells.iter().enumerate() {
         let wa = w.asset;
         let id = ids.get("W", &wa.id);
-        let _ = writeln!(out, "      <utility:networkFeature>\n        <utility:ConnectionComponent gml:id=\"{id}\">");
+        let _ = writeln!(
+            out,
+            "      <utility:networkFeature>\n        <utility:ConnectionComponent gml:id=\"{id}\">"
+        );
         let _ = writeln!(
             out,
             "{ind}<gml:description>{} cable well reconstructed from a laser scan</gml:description>",
@@ -120,12 +129,21 @@ pub fn build(prep: &Prepared, opts: &CityGmlOptions) -> String {
         if let Some(d) = xs_date(&wa.surveyed) {
             let _ = writeln!(out, "{ind}<core:creationDate>{d}</core:creationDate>");
         }
-        let _ = writeln!(out, "{ind}<core:relativeToTerrain>entirelyBelowTerrain</core:relativeToTerrain>");
+        let _ = writeln!(
+            out,
+            "{ind}<core:relativeToTerrain>entirelyBelowTerrain</core:relativeToTerrain>"
+        );
         gen_string(&mut out, ind, "kind", wa.kind.as_str());
         gen_measure(&mut out, ind, "floorElevation", w.shape.floor, "m");
         gen_measure(&mut out, ind, "ceilingElevation", w.shape.ceiling, "m");
         gen_measure(&mut out, ind, "height", w.shape.ceiling - w.shape.floor, "m");
-        gen_measure(&mut out, ind, "floorArea", crate::model::polygon::signed_area(&w.shape.outline), "m2");
+        gen_measure(
+            &mut out,
+            ind,
+            "floorArea",
+            crate::model::polygon::signed_area(&w.shape.outline),
+            "m2",
+        );
         gen_measure(&mut out, ind, "volume", w.volume, "m3");
         if let Some(t) = wa.wall_thickness {
             gen_measure(&mut out, ind, "wallThickness", t, "m");
@@ -144,15 +162,27 @@ pub fn build(prep: &Prepared, opts: &CityGmlOptions) -> String {
         for (k, v) in &wa.attrs {
             gen_string(&mut out, ind, &format!("attr.{k}"), v);
         }
-        let _ = writeln!(out, "{ind}<utility:function codeSpace=\"urn:wellbim:function\">cableWell</utility:function>");
-        let _ = writeln!(out, "{ind}<utility:locationQuality>surveyed</utility:locationQuality>");
-        let _ = writeln!(out, "{ind}<utility:elevationQuality>surveyed</utility:elevationQuality>");
+        let _ = writeln!(
+            out,
+            "{ind}<utility:function codeSpace=\"urn:wellbim:function\">cableWell</utility:function>"
+        );
+        let _ = writeln!(
+            out,
+            "{ind}<utility:locationQuality>surveyed</utility:locationQuality>"
+        );
+        let _ = writeln!(
+            out,
+            "{ind}<utility:elevationQuality>surveyed</utility:elevationQuality>"
+        );
         // feature graph: interior node at the chamber centre, one exterior node per port
         let c = crate::model::centroid(&w.solid.vertices[..w.shape.outline.len()]);
         let centre = [c[0], c[1], (w.shape.floor + w.shape.ceiling) / 2.0];
         let fg = ids.get("FG_W", &wa.id);
         let cn = ids.get("N_W", &wa.id);
-        let _ = writeln!(out, "{ind}<utility:featureGraph>\n{ind}  <utility:FeatureGraph gml:id=\"{fg}\">");
+        let _ = writeln!(
+            out,
+            "{ind}<utility:featureGraph>\n{ind}  <utility:FeatureGraph gml:id=\"{fg}\">"
+        );
         let i2 = format!("{ind}    ");
         node(&mut out, &i2, &cn, "interior", centre);
         for &k in &ports_of[wi] {
@@ -169,7 +199,10 @@ pub fn build(prep: &Prepared, opts: &CityGmlOptions) -> String {
                 "{i2}<utility:interiorFeatureLink><utility:InteriorFeatureLink gml:id=\"{lid}\"><utility:startNode xlink:href=\"#{pid}\"/><utility:endNode xlink:href=\"#{cn}\"/></utility:InteriorFeatureLink></utility:interiorFeatureLink>"
             );
         }
-        let _ = writeln!(out, "{ind}  </utility:FeatureGraph>\n{ind}</utility:featureGraph>");
+        let _ = writeln!(
+            out,
+            "{ind}  </utility:FeatureGraph>\n{ind}</utility:featureGraph>"
+        );
         let top = match (&wa.neck, &w.shape.neck) {
             (Some(n), Some(_)) => [n.center[0], n.center[1], n.top_elevation],
             _ => [c[0], c[1], w.shape.ceiling],
@@ -198,28 +231,54 @@ pub fn build(prep: &Prepared, opts: &CityGmlOptions) -> String {
     for c in &prep.cables {
         let ca = c.asset;
         let id = ids.get("C", &ca.id);
-        let _ = writeln!(out, "      <utility:networkFeature>\n        <utility:Cable gml:id=\"{id}\">");
-        let _ = writeln!(out, "{ind}<gml:description>cable in well {}</gml:description>", escaped(&ca.well_id));
+        let _ = writeln!(
+            out,
+            "      <utility:networkFeature>\n        <utility:Cable gml:id=\"{id}\">"
+        );
+        let _ = writeln!(
+            out,
+            "{ind}<gml:description>cable in well {}</gml:description>",
+            escaped(&ca.well_id)
+        );
         let _ = writeln!(out, "{ind}<gml:name>{}</gml:name>", escaped(&ca.id));
-        let _ = writeln!(out, "{ind}<core:relativeToTerrain>entirelyBelowTerrain</core:relativeToTerrain>");
+        let _ = writeln!(
+            out,
+            "{ind}<core:relativeToTerrain>entirelyBelowTerrain</core:relativeToTerrain>"
+        );
         gen_measure(&mut out, ind, "diameter", 2.0 * ca.radius, "m");
         gen_measure(&mut out, ind, "radius", ca.radius, "m");
         gen_string(&mut out, ind, "wellId", &ca.well_id);
         if let Some(r) = c.run {
             gen_string(&mut out, ind, "runId", &prep.runs[r].asset.id);
         }
-        let _ = writeln!(out, "{ind}<utility:function codeSpace=\"urn:wellbim:function\">cable</utility:function>");
-        let _ = writeln!(out, "{ind}<utility:locationQuality>surveyed</utility:locationQuality>");
-        let _ = writeln!(out, "{ind}<utility:elevationQuality>surveyed</utility:elevationQuality>");
+        let _ = writeln!(
+            out,
+            "{ind}<utility:function codeSpace=\"urn:wellbim:function\">cable</utility:function>"
+        );
+        let _ = writeln!(
+            out,
+            "{ind}<utility:locationQuality>surveyed</utility:locationQuality>"
+        );
+        let _ = writeln!(
+            out,
+            "{ind}<utility:elevationQuality>surveyed</utility:elevationQuality>"
+        );
         if ca.length.is_finite() && ca.length > 0.0 {
-            let _ = writeln!(out, "{ind}<utility:measuredLength uom=\"m\">{}</utility:measuredLength>", num(ca.length));
+            let _ = writeln!(
+                out,
+                "{ind}<utility:measuredLength uom=\"m\">{}</utility:measuredLength>",
+                num(ca.length)
+            );
         }
         let fg = ids.get("FG_C", &ca.id);
         let na = ids.get("N_CA", &ca.id);
         let nb = ids.get("N_CB", &ca.id);
         let il = ids.get("IL_C", &ca.id);
         let i2 = format!("{ind}    ");
-        let _ = writeln!(out, "{ind}<utility:featureGraph>\n{ind}  <utility:FeatureGraph gml:id=\"{fg}\">");
+        let _ = writeln!(
+            out,
+            "{ind}<utility:featureGraph>\n{ind}  <utility:FeatureGraph gml:id=\"{fg}\">"
+        );
         node(&mut out, &i2, &na, "exterior", c.line[0]);
         node(&mut out, &i2, &nb, "exterior", c.line[c.line.len() - 1]);
         let _ = write!(
@@ -228,8 +287,14 @@ pub fn build(prep: &Prepared, opts: &CityGmlOptions) -> String {
         );
         pos_list(&mut out, c.line.iter().copied());
         out.push_str("</gml:posList></gml:LineString></utility:realization></utility:InteriorFeatureLink></utility:interiorFeatureLink>\n");
-        let _ = writeln!(out, "{ind}  </utility:FeatureGraph>\n{ind}</utility:featureGraph>");
-        let _ = write!(out, "{ind}<utility:lod0Curve><gml:LineString srsDimension=\"3\"><gml:posList>");
+        let _ = writeln!(
+            out,
+            "{ind}  </utility:FeatureGraph>\n{ind}</utility:featureGraph>"
+        );
+        let _ = write!(
+            out,
+            "{ind}<utility:lod0Curve><gml:LineString srsDimension=\"3\"><gml:posList>"
+        );
         pos_list(&mut out, c.line.iter().copied());
         out.push_str("</gml:posList></gml:LineString></utility:lod0Curve>\n");
         let _ = writeln!(
@@ -242,7 +307,10 @@ pub fn build(prep: &Prepared, opts: &CityGmlOptions) -> String {
 
     // the network graph
     let ng = ids.get("NG", "wellbim");
-    let _ = writeln!(out, "      <utility:networkGraph>\n        <utility:NetworkGraph gml:id=\"{ng}\">");
+    let _ = writeln!(
+        out,
+        "      <utility:networkGraph>\n        <utility:NetworkGraph gml:id=\"{ng}\">"
+    );
     for w in &prep.wells {
         let fg = ids.get("FG_W", &w.asset.id);
         let _ = writeln!(out, "          <utility:featureGraph xlink:href=\"#{fg}\"/>");

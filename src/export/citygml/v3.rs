@@ -84,7 +84,10 @@ pub fn build(prep: &Prepared, opts: &CityGmlOptions) -> String {
     for (wi, w) in prep.wells.iter().enumerate() {
         let wa = w.asset;
         let id = ids.get("W", &wa.id);
-        let _ = writeln!(out, "  <cityObjectMember>\n    <con:OtherConstruction gml:id=\"{id}\">");
+        let _ = writeln!(
+            out,
+            "  <cityObjectMember>\n    <con:OtherConstruction gml:id=\"{id}\">"
+        );
         let _ = writeln!(
             out,
             "{IND}<gml:description>{} cable well reconstructed from a laser scan</gml:description>",
@@ -94,7 +97,10 @@ pub fn build(prep: &Prepared, opts: &CityGmlOptions) -> String {
         if let Some(d) = xs_date(&wa.surveyed) {
             let _ = writeln!(out, "{IND}<creationDate>{d}T00:00:00Z</creationDate>");
         }
-        let _ = writeln!(out, "{IND}<relativeToTerrain>entirelyBelowTerrain</relativeToTerrain>");
+        let _ = writeln!(
+            out,
+            "{IND}<relativeToTerrain>entirelyBelowTerrain</relativeToTerrain>"
+        );
         for &k in &ports_of[wi] {
             let pid = ids.get("P", &prep.ports[k].asset.id);
             relation(&mut out, "hasPort", &pid);
@@ -132,19 +138,38 @@ pub fn build(prep: &Prepared, opts: &CityGmlOptions) -> String {
         let sid = ids.get("W_lod2", &wa.id);
         let _ = writeln!(out, "{IND}<lod2Solid>\n{IND}  <gml:Solid gml:id=\"{sid}\">\n{IND}   <gml:exterior>\n{IND}    <gml:Shell>");
         surface_members(&mut out, &w.solid, &format!("{IND}     "), Some(&sid));
-        let _ = writeln!(out, "{IND}    </gml:Shell>\n{IND}   </gml:exterior>\n{IND}  </gml:Solid>\n{IND}</lod2Solid>");
-        let _ = writeln!(out, "{IND}<con:class codeSpace=\"urn:wellbim:class\">cableWell</con:class>");
-        let _ = writeln!(out, "{IND}<con:function codeSpace=\"urn:wellbim:function\">manhole</con:function>");
+        let _ = writeln!(
+            out,
+            "{IND}    </gml:Shell>\n{IND}   </gml:exterior>\n{IND}  </gml:Solid>\n{IND}</lod2Solid>"
+        );
+        let _ = writeln!(
+            out,
+            "{IND}<con:class codeSpace=\"urn:wellbim:class\">cableWell</con:class>"
+        );
+        let _ = writeln!(
+            out,
+            "{IND}<con:function codeSpace=\"urn:wellbim:function\">manhole</con:function>"
+        );
         out.push_str("    </con:OtherConstruction>\n  </cityObjectMember>\n");
     }
 
     for (ci, c) in prep.cables.iter().enumerate() {
         let ca = c.asset;
         let id = ids.get("C", &ca.id);
-        let _ = writeln!(out, "  <cityObjectMember>\n    <gen:GenericOccupiedSpace gml:id=\"{id}\">");
-        let _ = writeln!(out, "{IND}<gml:description>cable in well {}</gml:description>", escaped(&ca.well_id));
+        let _ = writeln!(
+            out,
+            "  <cityObjectMember>\n    <gen:GenericOccupiedSpace gml:id=\"{id}\">"
+        );
+        let _ = writeln!(
+            out,
+            "{IND}<gml:description>cable in well {}</gml:description>",
+            escaped(&ca.well_id)
+        );
         let _ = writeln!(out, "{IND}<gml:name>{}</gml:name>", escaped(&ca.id));
-        let _ = writeln!(out, "{IND}<relativeToTerrain>entirelyBelowTerrain</relativeToTerrain>");
+        let _ = writeln!(
+            out,
+            "{IND}<relativeToTerrain>entirelyBelowTerrain</relativeToTerrain>"
+        );
         if let Some(wi) = prep.wells.iter().position(|w| w.asset.id == ca.well_id) {
             relation(&mut out, "inWell", &ids.get("W", &prep.wells[wi].asset.id));
         }
@@ -167,7 +192,10 @@ pub fn build(prep: &Prepared, opts: &CityGmlOptions) -> String {
         );
         pos_list(&mut out, c.line.iter().copied());
         out.push_str("</gml:posList></gml:LineString></gml:curveMember></gml:MultiCurve></lod0MultiCurve>\n");
-        let _ = writeln!(out, "{IND}<gen:class codeSpace=\"urn:wellbim:class\">cable</gen:class>");
+        let _ = writeln!(
+            out,
+            "{IND}<gen:class codeSpace=\"urn:wellbim:class\">cable</gen:class>"
+        );
         out.push_str("    </gen:GenericOccupiedSpace>\n  </cityObjectMember>\n");
     }
 
@@ -180,7 +208,10 @@ pub fn build(prep: &Prepared, opts: &CityGmlOptions) -> String {
     for (k, p) in prep.ports.iter().enumerate() {
         let pa = p.asset;
         let id = ids.get("P", &pa.id);
-        let _ = writeln!(out, "  <cityObjectMember>\n    <gen:GenericLogicalSpace gml:id=\"{id}\">");
+        let _ = writeln!(
+            out,
+            "  <cityObjectMember>\n    <gen:GenericLogicalSpace gml:id=\"{id}\">"
+        );
         let _ = writeln!(
             out,
             "{IND}<gml:description>passage of cable {} through the wall of well {}</gml:description>",
@@ -207,20 +238,34 @@ pub fn build(prep: &Prepared, opts: &CityGmlOptions) -> String {
         attr_string(
             &mut out,
             "direction",
-            &format!("{} {} {}", num(pa.direction[0]), num(pa.direction[1]), num(pa.direction[2])),
+            &format!(
+                "{} {} {}",
+                num(pa.direction[0]),
+                num(pa.direction[1]),
+                num(pa.direction[2])
+            ),
         );
         let _ = write!(out, "{IND}<lod0Point>");
         point(&mut out, &ids.get("P_lod0", &pa.id), pa.position);
         out.push_str("</lod0Point>\n");
-        let _ = writeln!(out, "{IND}<gen:class codeSpace=\"urn:wellbim:class\">cablePort</gen:class>");
+        let _ = writeln!(
+            out,
+            "{IND}<gen:class codeSpace=\"urn:wellbim:class\">cablePort</gen:class>"
+        );
         out.push_str("    </gen:GenericLogicalSpace>\n  </cityObjectMember>\n");
     }
 
     for r in &prep.runs {
         let id = ids.get("RUN", &r.asset.id);
-        let _ = writeln!(out, "  <cityObjectMember>\n    <grp:CityObjectGroup gml:id=\"{id}\">");
+        let _ = writeln!(
+            out,
+            "  <cityObjectMember>\n    <grp:CityObjectGroup gml:id=\"{id}\">"
+        );
         let _ = writeln!(out, "{IND}<gml:name>{}</gml:name>", escaped(&r.asset.id));
-        let _ = writeln!(out, "{IND}<grp:class codeSpace=\"urn:wellbim:class\">cableRun</grp:class>");
+        let _ = writeln!(
+            out,
+            "{IND}<grp:class codeSpace=\"urn:wellbim:class\">cableRun</grp:class>"
+        );
         for &w in &r.wells {
             let _ = writeln!(
                 out,
