@@ -368,6 +368,8 @@ pub fn synth_interior(opts: &SynthOptions) -> SynthScene {
             centerline: p.pts.clone(),
             gaps: gaps[i].clone(),
             arms: [0, 0],
+            support: "hanging".to_string(),
+            touching: Vec::new(),
         })
         .collect();
     let contour = vec![[0.0, 0.0], [3.0, 0.0], [3.0, 2.0], [0.0, 2.0]];
