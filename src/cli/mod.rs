@@ -2,6 +2,7 @@
 //!
 //! Exit codes: 0 success, 2 bad input or usage, 1 internal error.
 
+mod demo;
 mod info;
 mod output;
 mod sample;
@@ -38,6 +39,8 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
+    /// Run the whole job on built-in sample scans (start here).
+    Demo(demo::Args),
     /// Show what a point-cloud file holds: format, points, bounds, attributes, scans, density.
     Info(info::Args),
     /// Generate realistic synthetic scans of cable wells with exact ground truth.
@@ -56,6 +59,7 @@ pub fn run() -> i32 {
     };
     let out = Output::new(&cli.global);
     let result: anyhow::Result<()> = match cli.command {
+        Command::Demo(a) => demo::run(a, &out),
         Command::Info(a) => info::run(a, &out),
         Command::Sample(a) => sample::run(a, &out),
     };
