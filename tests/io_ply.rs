@@ -255,3 +255,61 @@ fn missing_file_and_directory_are_io_errors() {
     assert!(e.to_string().contains("directory"), "{e}");
     let _ = Path::new("");
 }
+
+mod prop {
+    use super::*;
+    use proptest::prelude::*;
+    use wellbim::io::{write_las, LasWriteOptions};
+
+    fn clouds() -> impl Strategy<Value = PointCloud> {
+        proptest::collection::vec(
+            (
+                (-1e6f64..1e6, -1e6f64..1e6, -1e3f64..1e3),
+                0.0f32..=1.0,
+                any::<[u8; 3]>(),
+                any::<u16>(),
+                any::<f32>().prop_filter("finite", |v| v.is_finite()),
+            ),
+            0..200,
+        )
+        .prop_map(|rows| {
+            let mut c = PointCloud::from_positions(rows.iter().map(|r| [r.0 .0, r.0 .1, r.0 .2]).collect());
+            c.intensity = Some(rows.iter().map(|r| r.1).collect());
+            c.rgb = Some(rows.iter().map(|r| r.2).collect());
+            c.scan_id = Some(rows.iter().map(|r| r.3).collect());
+            c.set_extra("a", rows.iter().map(|r| r.4).collect());
+            c
+        })
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(24))]
+
+        #[test]
+        fn ply_round_trip_is_exact(c in clouds()) {
+            let d = tempfile::tempdir().unwrap();
+            let p = d.path().join("p.ply");
+            write_ply(&p, &c).unwrap();
+            let s = read(&p, &keep()).unwrap();
+            prop_assert_eq!(s.cloud, c);
+        }
+
+        #[test]
+        fn las_round_trip_within_scale(c in clouds()) {
+            let d = tempfile::tempdir().unwrap();
+            let p = d.path().join("p.las");
+            // 1 mm steps cover ±2000 km.
+            let o = LasWriteOptions { scale: [1e-3; 3], offset: None };
+            write_las(&p, &c, &o).unwrap();
+            let s = read(&p, &keep()).unwrap();
+            prop_assert_eq!(s.cloud.len(), c.len());
+            for (a, b) in s.cloud.positions.iter().zip(&c.positions) {
+                for k in 0..3 {
+                    prop_assert!((a[k] - b[k]).abs() <= 0.5e-3 + 1e-6);
+                }
+            }
+            prop_assert_eq!(s.cloud.extra("a"), c.extra("a"));
+            prop_assert_eq!(&s.cloud.rgb, &c.rgb);
+        }
+    }
+}
