@@ -394,17 +394,20 @@ pub(crate) fn check_finite(path: &Path, p: &[f64; 3], index: u64, pos: Position)
 /// own min..max. Returns the range used when it scaled.
 pub(crate) fn normalise_unit(v: &mut [f32]) -> Option<(f32, f32)> {
     let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
+    let mut all_finite = true;
     for &x in v.iter() {
         if x.is_finite() {
             lo = lo.min(x);
             hi = hi.max(x);
+        } else {
+            all_finite = false;
         }
     }
     if !lo.is_finite() {
         v.iter_mut().for_each(|x| *x = 0.0);
         return None;
     }
-    if lo >= 0.0 && hi <= 1.0 && v.iter().all(|x| x.is_finite()) {
+    if lo >= 0.0 && hi <= 1.0 && all_finite {
         return None;
     }
     let span = hi - lo;

@@ -438,12 +438,14 @@ impl Sink {
                     Target::Green => 1,
                     _ => 2,
                 };
+                // Float-to-int casts saturate (and map NaN to 0); `+ 0.5` rounds the non-negative
+                // values without a libm call.
                 let c = if self.col_float[k] && v > 1.0 {
-                    v
+                    v + 0.5
                 } else {
-                    v * self.col_scale[k]
+                    v * self.col_scale[k] + 0.5
                 };
-                self.rgb[k] = c.round().clamp(0.0, 255.0) as u8;
+                self.rgb[k] = c as u8;
             }
             Target::ScanId => self.scan = v.clamp(0.0, u16::MAX as f64) as u16,
             Target::Extra(i) => self.extras[i] = v as f32,
