@@ -197,3 +197,67 @@ fn wrong_magic_empty_nan_and_max_points() {
     let e = read(&p, &o).unwrap_err();
     assert!(e.to_string().contains("max_points"), "{e}");
 }
+
+/// LAS 1.2 (format 3, 8-bit colours stored unscaled) and 1.3 (format 1) files made directly with
+/// the las crate: scale/offset honoured, colours and intensity read.
+#[test]
+fn older_versions_written_by_the_las_crate() {
+    let d = tempfile::tempdir().unwrap();
+    for (minor, fmt) in [(2u8, 3u8), (3, 1)] {
+        let p = d.path().join(format!("v1{minor}.las"));
+        let mut b = las::Builder::from((1, minor));
+        b.point_format = las::point::Format::new(fmt).unwrap();
+        b.transforms = las::Vector {
+            x: las::Transform {
+                scale: 0.01,
+                offset: 1000.0,
+            },
+            y: las::Transform {
+                scale: 0.01,
+                offset: 2000.0,
+            },
+            z: las::Transform {
+                scale: 0.001,
+                offset: 0.0,
+            },
+        };
+        let header = b.into_header().unwrap();
+        {
+            let mut w = las::Writer::from_path(&p, header).unwrap();
+            for i in 0..100 {
+                let mut pt = las::Point {
+                    x: 1000.0 + i as f64 * 0.25,
+                    y: 2000.5,
+                    z: -1.5 + i as f64 * 0.001,
+                    intensity: (i * 600) as u16,
+                    gps_time: Some(0.0),
+                    ..Default::default()
+                };
+                if fmt == 3 {
+                    pt.color = Some(las::Color::new(i as u16, 200, 255));
+                }
+                w.write_point(pt).unwrap();
+            }
+            w.close().unwrap();
+        }
+        let s = read(&p, &ReadOptions::default()).unwrap();
+        assert_eq!(s.meta.header["version"], format!("1.{minor}"));
+        assert_eq!(s.meta.header["point_format"], fmt);
+        assert_eq!(s.cloud.len(), 100);
+        for i in 0..100 {
+            let q = s.cloud.positions[i];
+            assert!((q[0] - (1000.0 + i as f64 * 0.25)).abs() < 1e-9);
+            assert!((q[1] - 2000.5).abs() < 1e-9);
+            assert!((q[2] - (-1.5 + i as f64 * 0.001)).abs() < 1e-9);
+            let it = s.cloud.intensity.as_ref().unwrap()[i];
+            assert!((it - (i * 600) as f32 / 65535.0).abs() < 1e-6);
+        }
+        if fmt == 3 {
+            assert_eq!(s.meta.header["rgb_bits"], 8);
+            assert_eq!(s.cloud.rgb.as_ref().unwrap()[7], [7, 200, 255]);
+        } else {
+            assert!(s.cloud.rgb.is_none());
+        }
+        assert!(s.cloud.scan_id.is_none());
+    }
+}

@@ -217,13 +217,20 @@ fn no_xyz_wrong_magic_empty_nan() {
     assert!(msg.contains("point 1") && msg.contains("non-finite"), "{msg}");
     assert_eq!(pos, Position::Line(9));
 
+    // Binary: the writer refuses non-finite coordinates, so the file is made by hand.
+    let c = PointCloud::from_positions(vec![[0.0; 3], [1.0, f64::INFINITY, 0.0]]);
+    let e = write_ply(&d.path().join("w.ply"), &c).unwrap_err();
+    assert!(e.to_string().contains("point 1"), "{e}");
     let p = d.path().join("inf.ply");
-    let mut c = PointCloud::from_positions(vec![[0.0; 3], [1.0, f64::INFINITY, 0.0]]);
-    c.intensity = None;
-    write_ply(&p, &c).unwrap();
+    let mut b = b"ply\nformat binary_little_endian 1.0\nelement vertex 2\nproperty double x\nproperty double y\nproperty double z\nend_header\n".to_vec();
+    let header = b.len() as u64;
+    for v in [0.0, 0.0, 0.0, 1.0, f64::INFINITY, 0.0f64] {
+        b.extend_from_slice(&v.to_le_bytes());
+    }
+    std::fs::write(&p, &b).unwrap();
     let (msg, pos) = format_pos(&read(&p, &ReadOptions::default()).unwrap_err());
     assert!(msg.contains("point 1"), "{msg}");
-    assert!(matches!(pos, Position::Byte(_)));
+    assert_eq!(pos, Position::Byte(header + 24));
 }
 
 #[test]

@@ -817,7 +817,8 @@ fn read_ascii(
 
 /// Writes a binary little-endian PLY: `double x y z`, then `float intensity`, `uchar red green blue`,
 /// `ushort scan_id` when present, then one `float` property per extra attribute (names made
-/// PLY-safe, see `docs/formats.md`). Atomic (temporary file + rename).
+/// PLY-safe, see `docs/formats.md`). Non-finite coordinates are refused. Atomic (temporary file +
+/// rename).
 pub fn write_ply(path: &Path, cloud: &PointCloud) -> Result<()> {
     let n = cloud.len();
     for (k, a) in cloud.extras.iter().enumerate() {
@@ -828,6 +829,15 @@ pub fn write_ply(path: &Path, cloud: &PointCloud) -> Result<()> {
                 a.values.len()
             )));
         }
+    }
+    if let Some(k) = cloud
+        .positions
+        .iter()
+        .position(|p| !p.iter().all(|c| c.is_finite()))
+    {
+        return Err(Error::Invalid(format!(
+            "point {k} has a non-finite coordinate, cannot write PLY"
+        )));
     }
     let col_ok = |l: Option<usize>| l.is_none_or(|l| l == n);
     if !col_ok(cloud.intensity.as_ref().map(|v| v.len()))
