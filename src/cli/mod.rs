@@ -4,6 +4,7 @@
 
 mod info;
 mod output;
+mod sample;
 
 use clap::{Parser, Subcommand};
 pub use output::Output;
@@ -39,6 +40,8 @@ struct Cli {
 enum Command {
     /// Show what a point-cloud file holds: format, points, bounds, attributes, scans, density.
     Info(info::Args),
+    /// Generate realistic synthetic scans of cable wells with exact ground truth.
+    Sample(sample::SampleArgs),
 }
 
 /// Parses the command line, runs the command and returns the process exit code.
@@ -54,6 +57,7 @@ pub fn run() -> i32 {
     let out = Output::new(&cli.global);
     let result: anyhow::Result<()> = match cli.command {
         Command::Info(a) => info::run(a, &out),
+        Command::Sample(a) => sample::run(a, &out),
     };
     match result {
         Ok(()) => 0,

@@ -3,6 +3,8 @@
 //! vertices near the true outline, the share of the true outline near the contour, height, floor
 //! level, neck and kind.
 
+pub mod cables;
+
 use crate::pipeline::types::Reconstruction;
 use crate::sample::truth::Truth;
 use crate::types::WellKind;
