@@ -116,6 +116,8 @@ pub fn run(args: SampleArgs, out: &Output) -> anyhow::Result<()> {
         }
     }
     let mut report = Report { samples: Vec::new() };
+    let progress = out.progress();
+    let bar = progress.stage("sample", kinds.len() as u64);
     for kind in kinds {
         let opts = SampleOptions {
             kind,
@@ -126,7 +128,10 @@ pub fn run(args: SampleArgs, out: &Output) -> anyhow::Result<()> {
             defects: defects.clone(),
             ..Default::default()
         };
-        out.note(&format!("generating {} ...", sample_name(&opts)));
+        bar.set_message(&sample_name(&opts));
+        if !progress.is_visible() {
+            out.note(&format!("generating {} ...", sample_name(&opts)));
+        }
         let s = generate(&opts)?;
         let files = write_sample(&args.out, &s, format)?;
         report.samples.push(Written {
@@ -138,7 +143,9 @@ pub fn run(args: SampleArgs, out: &Output) -> anyhow::Result<()> {
             cables: s.truth.cables.len(),
             files,
         });
+        bar.inc(1);
     }
+    drop(bar);
     out.emit(&report, || {
         let mut t = String::new();
         for w in &report.samples {

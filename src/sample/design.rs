@@ -16,7 +16,7 @@ use std::f64::consts::PI;
 /// Plan distance the cable model continues behind an end wall (the duct), hidden from the scanner.
 pub const WALL_DEPTH: f64 = 0.12;
 /// Sampling of plan paths and profiles.
-const PLAN_STEP: f64 = 0.005;
+const PLAN_STEP: f64 = 0.004;
 /// Spacing of the cable centreline polyline (3-D) used for ray casting and the truth.
 pub const CABLE_STEP: f64 = 0.015;
 /// Smallest bend radius a cable may have.
@@ -176,6 +176,12 @@ pub fn design(kind: WellKind, seed: u64, stations: Option<usize>) -> Result<Desi
             return Err(Error::Invalid(format!("--stations must be 1 or 2, got {n}")));
         }
     }
+    // Each kind gets its own wells for the same seed.
+    let kind_no = WellKind::SAMPLE_KINDS
+        .iter()
+        .position(|k| *k == kind)
+        .unwrap_or(0) as u64;
+    let seed = seed ^ (kind_no + 1).wrapping_mul(0x9E37_79B9_7F4A_7C15);
     let mut rs = Rng::stream(seed, 1);
     let wx = rs.range(1.1, 1.8);
     let wy = rs.range(1.1, 1.8);
@@ -681,8 +687,8 @@ fn make_route(d: &Design, rng: &mut Rng, r: f64) -> Option<Route> {
                 let mut radii = Vec::new();
                 let sa = WALL_DEPTH + rng.range(0.02, 0.2);
                 let sb = WALL_DEPTH + rng.range(0.02, 0.2);
-                let phi0 = rng.range(40f64.to_radians(), 80f64.to_radians());
-                let phi1 = rng.range(40f64.to_radians(), 80f64.to_radians());
+                let phi0 = rng.range(40f64.to_radians(), 75f64.to_radians());
+                let phi1 = rng.range(40f64.to_radians(), 75f64.to_radians());
                 if z0 > r + 1e-9 {
                     let c1 = sa + rv * (0.5 * phi0).tan();
                     ctrl.push(v2(c1, z0));
@@ -763,15 +769,24 @@ fn companion(lead: &Route, r2: f64, side: f64) -> Route {
     }
 }
 
+/// Keeps dense samples about `CABLE_STEP` apart, never more than 2 cm (dense steps are shorter).
 fn decimate(dense: &[V3]) -> Vec<V3> {
+    let n = dense.len();
     let mut out = vec![dense[0]];
     let mut acc = 0.0;
-    for i in 1..dense.len() {
+    for i in 1..n {
         acc += (dense[i] - dense[i - 1]).norm();
-        if acc >= CABLE_STEP || i == dense.len() - 1 {
-            if i == dense.len() - 1 && acc < 0.2 * CABLE_STEP && out.len() > 1 {
+        let next = if i + 1 < n {
+            (dense[i + 1] - dense[i]).norm()
+        } else {
+            0.0
+        };
+        if i == n - 1 {
+            if acc < 0.2 * CABLE_STEP && out.len() > 1 {
                 out.pop();
             }
+            out.push(dense[i]);
+        } else if acc >= CABLE_STEP || acc + next > 0.02 {
             out.push(dense[i]);
             acc = 0.0;
         }

@@ -1,0 +1,116 @@
+//! `wellbim sample` through the binary.
+
+use std::process::Command;
+use wellbim::io::{read, ReadOptions};
+use wellbim::sample::Truth;
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_wellbim"))
+}
+
+#[test]
+fn sample_writes_scan_and_truth() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = bin()
+        .args([
+            "sample", "--kind", "tee", "--seed", "3", "--points", "20000", "-o",
+        ])
+        .arg(dir.path())
+        .arg("--json")
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let s = &v["samples"][0];
+    assert_eq!(s["name"], "tee-s3");
+    let files: Vec<String> = s["files"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|f| f.as_str().unwrap().to_string())
+        .collect();
+    assert_eq!(files.len(), 2);
+    assert!(files[0].ends_with("tee-s3.ply") && files[1].ends_with("tee-s3.truth.json"));
+    let truth: Truth = serde_json::from_slice(&std::fs::read(&files[1]).unwrap()).unwrap();
+    let scan = read(
+        std::path::Path::new(&files[0]),
+        &ReadOptions {
+            keep_extras: true,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    assert_eq!(scan.cloud.len(), truth.points);
+    assert_eq!(s["points"].as_u64().unwrap() as usize, truth.points);
+    let labels = scan.cloud.extra("label").expect("label kept");
+    let floor = labels.iter().filter(|&&l| l == 0.0).count();
+    assert_eq!(floor, truth.label_counts[0]);
+    assert!(scan.cloud.extra("instance").is_some());
+    // The same command again gives the same bytes.
+    let first = std::fs::read(&files[0]).unwrap();
+    let again = bin()
+        .args([
+            "sample", "--kind", "tee", "--seed", "3", "--points", "20000", "-q", "-o",
+        ])
+        .arg(dir.path())
+        .status()
+        .unwrap();
+    assert!(again.success());
+    assert_eq!(std::fs::read(&files[0]).unwrap(), first);
+}
+
+#[test]
+fn sample_all_and_human_summary() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = bin()
+        .args(["sample", "--all", "--points", "3000", "--clean", "-o"])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout);
+    for k in ["straight-s1", "corner-s1", "tee-s1", "cross-s1"] {
+        assert!(text.contains(k), "{text}");
+        assert!(dir.path().join(format!("{k}.ply")).is_file());
+        assert!(dir.path().join(format!("{k}.truth.json")).is_file());
+    }
+}
+
+#[test]
+fn sample_bad_arguments_exit_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("not-a-dir");
+    std::fs::write(&file, b"x").unwrap();
+    let cases: Vec<Vec<String>> = vec![
+        vec!["--kind".into(), "irregular".into()],
+        vec!["--kind".into(), "tee".into(), "--stations".into(), "3".into()],
+        vec!["--kind".into(), "tee".into(), "--noise".into(), "-1".into()],
+        vec!["--kind".into(), "tee".into(), "--without".into(), "fog".into()],
+        vec!["--kind".into(), "tee".into(), "--format".into(), "doc".into()],
+        vec![],
+    ];
+    for extra in cases {
+        let out = bin()
+            .arg("sample")
+            .args(&extra)
+            .arg("-o")
+            .arg(dir.path())
+            .output()
+            .unwrap();
+        assert_eq!(
+            out.status.code(),
+            Some(2),
+            "{extra:?}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        assert!(!out.stderr.is_empty());
+    }
+    let out = bin()
+        .args(["sample", "--kind", "tee", "--points", "1000", "-o"])
+        .arg(&file)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("not-a-dir"), "{err}");
+}
