@@ -11,6 +11,7 @@
 
 #![allow(clippy::needless_range_loop)] // small fixed-size coordinate loops read best indexed
 
+mod grid;
 mod outlier;
 mod voxel;
 
@@ -19,8 +20,7 @@ pub use outlier::{
 };
 pub use voxel::{voxel_downsample, Downsampled, VoxelOptions};
 
-use crate::cloud::PointCloud;
-use crate::rng::Rng;
+use crate::cloud::{PointCloud, SpatialIndex};
 use rayon::prelude::*;
 
 /// The median distance from a point to its nearest other point, over a seeded sample of up to
@@ -28,34 +28,52 @@ use rayon::prelude::*;
 /// scan with repeated points still gives the spacing of distinct positions. `None` for fewer than
 /// two distinct points.
 pub fn estimate_spacing(cloud: &PointCloud, sample: usize) -> Option<f64> {
-    let n = cloud.len();
-    if n < 2 {
-        return None;
+    grid::median_spacing(&cloud.positions, sample)
+}
+
+/// A k-d tree over the positions turned by a fixed generic rotation. Distances are unchanged, but
+/// floors and walls are no longer perpendicular to the tree's split axes: the tree cycles its split
+/// dimension, and an axis-aligned planar surface makes every query visit both sides of each split
+/// across its thin direction (measured ~8× slower on a flat 1M-point cloud).
+pub struct RotatedIndex {
+    index: SpatialIndex,
+}
+
+const ROT: [[f64; 3]; 3] = rotation();
+
+const fn rotation() -> [[f64; 3]; 3] {
+    // The rotation by 60° about (1, 1, 1): it maps each coordinate axis (floor and ceiling normals,
+    // axis-aligned wall normals) to a direction with no component above 2/3.
+    const A: f64 = 2.0 / 3.0;
+    const B: f64 = 1.0 / 3.0;
+    [[A, -B, A], [A, A, -B], [-B, A, A]]
+}
+
+fn rotate(p: &[f64; 3]) -> [f64; 3] {
+    [
+        ROT[0][0] * p[0] + ROT[0][1] * p[1] + ROT[0][2] * p[2],
+        ROT[1][0] * p[0] + ROT[1][1] * p[1] + ROT[1][2] * p[2],
+        ROT[2][0] * p[0] + ROT[2][1] * p[1] + ROT[2][2] * p[2],
+    ]
+}
+
+impl RotatedIndex {
+    pub fn new(positions: &[[f64; 3]]) -> Self {
+        let r: Vec<[f64; 3]> = positions.par_iter().map(rotate).collect();
+        RotatedIndex {
+            index: SpatialIndex::new(&r),
+        }
     }
-    let index = cloud.index();
-    let picks: Vec<usize> = if n <= sample {
-        (0..n).collect()
-    } else {
-        let mut rng = Rng::new(0x5ACE);
-        (0..sample).map(|_| rng.below(n)).collect()
-    };
-    let mut d: Vec<f64> = picks
-        .par_iter()
-        .filter_map(|&i| {
-            // Ask for a few neighbours so that exact duplicates do not hide the real spacing.
-            index
-                .nearest(&cloud.positions[i], 6)
-                .into_iter()
-                .map(|(_, d)| d)
-                .find(|&d| d > 1e-9)
-        })
-        .collect();
-    if d.is_empty() {
-        return None;
+
+    /// The `k` nearest points as (index, distance), nearest first.
+    pub fn nearest(&self, q: &[f64; 3], k: usize) -> Vec<(usize, f64)> {
+        self.index.nearest(&rotate(q), k)
     }
-    let mid = d.len() / 2;
-    d.select_nth_unstable_by(mid, f64::total_cmp);
-    Some(d[mid])
+
+    /// Indices of all points within `radius` of `q`.
+    pub fn within(&self, q: &[f64; 3], radius: f64) -> Vec<usize> {
+        self.index.within(&rotate(q), radius)
+    }
 }
 
 #[cfg(test)]
@@ -75,5 +93,12 @@ mod tests {
         assert!((s - 0.01).abs() < 1e-9, "{s}");
         assert!(estimate_spacing(&PointCloud::from_positions(vec![[0.0; 3]; 5]), 100).is_none());
         assert!(estimate_spacing(&PointCloud::from_positions(vec![[0.0; 3]]), 100).is_none());
+        for i in 0..3 {
+            let r = rotate(&ROT[i]);
+            for j in 0..3 {
+                let want = if i == j { 1.0 } else { 0.0 };
+                assert!((r[j] - want).abs() < 1e-12, "rotation is not orthonormal: {r:?}");
+            }
+        }
     }
 }

@@ -84,14 +84,13 @@ pub fn radius_outlier(cloud: &PointCloud, opts: &RadiusOutlierOptions) -> Result
             (opts.radius_factor * s).max(opts.min_radius)
         }
     };
-    let index = cloud.index();
-    let k = opts.min_neighbors + 1; // the query point is in the index
-    let keep: Vec<bool> = cloud
-        .positions
-        .par_iter()
-        .with_min_len(1024)
-        .map(|p| index.has_at_least(p, radius, k))
-        .collect();
+    let keep =
+        super::grid::has_k_neighbours(&cloud.positions, radius, opts.min_neighbors).ok_or_else(|| {
+            Error::stage(
+                STAGE,
+                format!("the scan is too large for a {radius:.4} m neighbour grid; give a larger radius"),
+            )
+        })?;
     let removed = keep.iter().filter(|&&k| !k).count();
     Ok(OutlierResult {
         keep,
@@ -133,7 +132,7 @@ pub fn statistical_outlier(cloud: &PointCloud, opts: &StatisticalOutlierOptions)
             ),
         ));
     }
-    let index = cloud.index();
+    let index = super::RotatedIndex::new(&cloud.positions);
     let mean_d: Vec<f64> = cloud
         .positions
         .par_iter()

@@ -1,3 +1,3 @@
-//! The reconstruction pipeline: read → clean → segment → contour → cables, with stage timings.
+//! The reconstruction pipeline.
 
 pub mod types;

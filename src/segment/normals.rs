@@ -14,7 +14,7 @@ pub struct LocalSurface {
 
 /// Normals of every point of `cloud` from its `k` nearest neighbours (itself included).
 pub fn estimate_normals(cloud: &PointCloud, k: usize) -> Vec<LocalSurface> {
-    let index = cloud.index();
+    let index = crate::filter::RotatedIndex::new(&cloud.positions);
     let k = k.max(3);
     cloud
         .positions

@@ -1,0 +1,320 @@
+//! A sorted uniform grid for fixed-radius neighbour queries.
+//!
+//! Points are sorted by a packed cell key whose lowest bits are the z cell, so all points of a
+//! vertical run of cells `(ix, iy, iz0..=iz1)` form one contiguous slice: a neighbourhood is found by
+//! two binary searches per column of cells. Radius outlier removal and spacing estimation use this
+//! instead of the k-d tree: they ask about a fixed radius, can stop at the k-th neighbour, and are
+//! immune to the k-d tree's slow case (cyclic splits on axis-aligned planar surfaces — floors and
+//! walls are exactly that).
+
+use rayon::prelude::*;
+
+const BITS: u32 = 21;
+const MAX_CELLS: i64 = 1 << BITS;
+const MASK: u64 = (1 << BITS) - 1;
+
+pub(crate) struct PointGrid {
+    pub cell: f64,
+    origin: [f64; 3],
+    /// Distinct cell keys, ascending.
+    keys: Vec<u64>,
+    /// `starts[c]..starts[c + 1]` are the sorted points of cell `keys[c]`.
+    starts: Vec<u32>,
+    /// Input index of each sorted point.
+    pub order: Vec<u32>,
+    /// Positions in sorted order.
+    pub pos: Vec<[f64; 3]>,
+}
+
+impl PointGrid {
+    /// `None` when the grid would need more than 2^21 cells along an axis (cell too small for the
+    /// extent) or there are no points.
+    pub fn new(positions: &[[f64; 3]], cell: f64) -> Option<PointGrid> {
+        if positions.is_empty() || !(cell > 0.0) || positions.len() > u32::MAX as usize {
+            return None;
+        }
+        let mut lo = positions[0];
+        let mut hi = positions[0];
+        for p in positions {
+            for k in 0..3 {
+                lo[k] = lo[k].min(p[k]);
+                hi[k] = hi[k].max(p[k]);
+            }
+        }
+        for k in 0..3 {
+            if ((hi[k] - lo[k]) / cell).ceil() as i64 + 4 >= MAX_CELLS {
+                return None;
+            }
+        }
+        // Two cells of margin so that neighbour offsets never underflow.
+        let origin = [lo[0] - 2.0 * cell, lo[1] - 2.0 * cell, lo[2] - 2.0 * cell];
+        let inv = 1.0 / cell;
+        let key_of = |p: &[f64; 3]| -> u64 {
+            let c = |k: usize| (((p[k] - origin[k]) * inv).floor() as i64).clamp(0, MAX_CELLS - 1) as u64;
+            (c(0) << (2 * BITS)) | (c(1) << BITS) | c(2)
+        };
+        let mut tagged: Vec<(u64, u32)> = positions
+            .par_iter()
+            .enumerate()
+            .map(|(i, p)| (key_of(p), i as u32))
+            .collect();
+        tagged.par_sort_unstable();
+        let mut keys = Vec::new();
+        let mut starts = Vec::new();
+        for (j, t) in tagged.iter().enumerate() {
+            if j == 0 || t.0 != tagged[j - 1].0 {
+                keys.push(t.0);
+                starts.push(j as u32);
+            }
+        }
+        starts.push(tagged.len() as u32);
+        let order: Vec<u32> = tagged.iter().map(|t| t.1).collect();
+        let pos: Vec<[f64; 3]> = order.par_iter().map(|&i| positions[i as usize]).collect();
+        Some(PointGrid {
+            cell,
+            origin,
+            keys,
+            starts,
+            order,
+            pos,
+        })
+    }
+
+    pub fn cells(&self) -> usize {
+        self.keys.len()
+    }
+
+    /// Sorted-point range of cell number `c`.
+    pub fn cell_points(&self, c: usize) -> std::ops::Range<usize> {
+        self.starts[c] as usize..self.starts[c + 1] as usize
+    }
+
+    pub fn decode(&self, c: usize) -> [i64; 3] {
+        let k = self.keys[c];
+        [
+            (k >> (2 * BITS)) as i64,
+            ((k >> BITS) & MASK) as i64,
+            (k & MASK) as i64,
+        ]
+    }
+
+    pub fn cell_coords(&self, p: &[f64; 3]) -> [i64; 3] {
+        let c = |k: usize| ((p[k] - self.origin[k]) / self.cell).floor() as i64;
+        [c(0), c(1), c(2)]
+    }
+
+    /// Sorted-point range of the cells `(ix, iy, iz0..=iz1)` (contiguous by construction).
+    pub fn column(&self, ix: i64, iy: i64, iz0: i64, iz1: i64) -> std::ops::Range<usize> {
+        if ix < 0 || iy < 0 || ix >= MAX_CELLS || iy >= MAX_CELLS {
+            return 0..0;
+        }
+        let iz0 = iz0.clamp(0, MAX_CELLS - 1) as u64;
+        let iz1 = iz1.clamp(0, MAX_CELLS - 1) as u64;
+        let base = ((ix as u64) << (2 * BITS)) | ((iy as u64) << BITS);
+        let a = self.keys.partition_point(|&k| k < base | iz0);
+        let b = self.keys.partition_point(|&k| k <= base | iz1);
+        self.starts[a] as usize..self.starts[b] as usize
+    }
+
+    /// Sorted-point ranges of the (2·reach + 1)² columns around cell `c`, its own column first.
+    pub fn neighbourhood(&self, c: [i64; 3], reach: i64, out: &mut Vec<std::ops::Range<usize>>) {
+        out.clear();
+        out.push(self.column(c[0], c[1], c[2] - reach, c[2] + reach));
+        for dx in -reach..=reach {
+            for dy in -reach..=reach {
+                if dx == 0 && dy == 0 {
+                    continue;
+                }
+                let r = self.column(c[0] + dx, c[1] + dy, c[2] - reach, c[2] + reach);
+                if !r.is_empty() {
+                    out.push(r);
+                }
+            }
+        }
+    }
+}
+
+fn d2(a: &[f64; 3], b: &[f64; 3]) -> f64 {
+    let (x, y, z) = (a[0] - b[0], a[1] - b[1], a[2] - b[2]);
+    x * x + y * y + z * z
+}
+
+/// For every input point: does it have at least `k` other points within `radius`? Cells have edge
+/// `radius / √3`, so points sharing a cell are always neighbours (the fast path for dense surfaces).
+pub(crate) fn has_k_neighbours(positions: &[[f64; 3]], radius: f64, k: usize) -> Option<Vec<bool>> {
+    let grid = PointGrid::new(positions, radius / 3f64.sqrt())?;
+    let r2 = radius * radius;
+    let mut keep_sorted = vec![false; grid.pos.len()];
+    // Work per cell, in parallel. Columns are looked up ring by ring (own column, the 8 around it,
+    // the 16 around those) and only while some point of the cell still lacks neighbours.
+    let per_cell: Vec<(usize, Vec<bool>)> = (0..grid.cells())
+        .into_par_iter()
+        .with_min_len(64)
+        .map_init(
+            || (Vec::new(), Vec::new()),
+            |(ranges, counts): &mut (Vec<std::ops::Range<usize>>, Vec<usize>), c| {
+                let own = grid.cell_points(c);
+                if own.len() > k {
+                    return (own.start, vec![true; own.len()]);
+                }
+                let cc = grid.decode(c);
+                counts.clear();
+                counts.resize(own.len(), 0);
+                for ring in 0..=2i64 {
+                    ranges.clear();
+                    for dx in -ring..=ring {
+                        for dy in -ring..=ring {
+                            if dx.abs().max(dy.abs()) != ring {
+                                continue;
+                            }
+                            let r = grid.column(cc[0] + dx, cc[1] + dy, cc[2] - 2, cc[2] + 2);
+                            if !r.is_empty() {
+                                ranges.push(r);
+                            }
+                        }
+                    }
+                    let mut all = true;
+                    for (o, i) in own.clone().enumerate() {
+                        if counts[o] >= k {
+                            continue;
+                        }
+                        let p = &grid.pos[i];
+                        'search: for r in ranges.iter() {
+                            for j in r.clone() {
+                                if j != i && d2(p, &grid.pos[j]) <= r2 {
+                                    counts[o] += 1;
+                                    if counts[o] >= k {
+                                        break 'search;
+                                    }
+                                }
+                            }
+                        }
+                        all &= counts[o] >= k;
+                    }
+                    if all {
+                        break;
+                    }
+                }
+                (own.start, counts.iter().map(|&n| n >= k).collect())
+            },
+        )
+        .collect();
+    for (start, flags) in per_cell {
+        keep_sorted[start..start + flags.len()].copy_from_slice(&flags);
+    }
+    let mut keep = vec![false; positions.len()];
+    for (j, &i) in grid.order.iter().enumerate() {
+        keep[i as usize] = keep_sorted[j];
+    }
+    Some(keep)
+}
+
+/// Median distance to the nearest non-coincident other point over a seeded sample (grid search).
+pub(crate) fn median_spacing(positions: &[[f64; 3]], sample: usize) -> Option<f64> {
+    let n = positions.len();
+    if n < 2 {
+        return None;
+    }
+    let mut lo = positions[0];
+    let mut hi = positions[0];
+    for p in positions {
+        for k in 0..3 {
+            lo[k] = lo[k].min(p[k]);
+            hi[k] = hi[k].max(p[k]);
+        }
+    }
+    let ext: Vec<f64> = (0..3).map(|k| (hi[k] - lo[k]).max(0.0)).collect();
+    let diag = (ext[0] * ext[0] + ext[1] * ext[1] + ext[2] * ext[2]).sqrt();
+    if diag <= 1e-9 {
+        return None;
+    }
+    // Cell so that a cell holds a few dozen points even when the cloud is a thin surface.
+    let vol: f64 = ext.iter().map(|e| e.max(diag * 1e-3)).product();
+    let mut cell = (vol / n as f64).cbrt().max(diag * 1e-6) * 2.0;
+    let picks: Vec<usize> = if n <= sample {
+        (0..n).collect()
+    } else {
+        let mut rng = crate::rng::Rng::new(0x5ACE);
+        (0..sample).map(|_| rng.below(n)).collect()
+    };
+    for _ in 0..6 {
+        let Some(grid) = PointGrid::new(positions, cell) else {
+            cell *= 4.0;
+            continue;
+        };
+        let found: Vec<Option<f64>> = picks
+            .par_iter()
+            .map_init(Vec::new, |ranges, &i| {
+                let p = &positions[i];
+                grid.neighbourhood(grid.cell_coords(p), 1, ranges);
+                let mut best = f64::INFINITY;
+                for r in ranges.iter() {
+                    for j in r.clone() {
+                        let d = d2(p, &grid.pos[j]);
+                        if d > 1e-18 && d < best {
+                            best = d;
+                        }
+                    }
+                }
+                // Exact only when the nearest is closer than one cell (else a closer one could be
+                // outside the searched block).
+                let b = best.sqrt();
+                (b <= grid.cell).then_some(b)
+            })
+            .collect();
+        let mut d: Vec<f64> = found.into_iter().flatten().collect();
+        if d.len() * 2 >= picks.len() {
+            let mid = d.len() / 2;
+            d.select_nth_unstable_by(mid, f64::total_cmp);
+            return Some(d[mid]);
+        }
+        if d.is_empty() && cell > diag {
+            return None;
+        }
+        cell *= 3.0;
+    }
+    None
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::Rng;
+
+    #[test]
+    fn neighbour_counts_match_brute_force() {
+        let mut r = Rng::new(4);
+        let pts: Vec<[f64; 3]> = (0..3000)
+            .map(|_| [r.range(0.0, 1.0), r.range(0.0, 1.0), r.range(0.0, 0.1)])
+            .collect();
+        for k in [1, 3, 6] {
+            let got = has_k_neighbours(&pts, 0.04, k).unwrap();
+            for (i, p) in pts.iter().enumerate() {
+                let n = pts
+                    .iter()
+                    .enumerate()
+                    .filter(|&(j, q)| j != i && d2(p, q) <= 0.0016)
+                    .count();
+                assert_eq!(got[i], n >= k, "point {i}, k {k}, {n} neighbours");
+            }
+        }
+        let s = median_spacing(&pts, 3000).unwrap();
+        let mut nn: Vec<f64> = pts
+            .iter()
+            .enumerate()
+            .map(|(i, p)| {
+                pts.iter()
+                    .enumerate()
+                    .filter(|&(j, _)| j != i)
+                    .map(|(_, q)| d2(p, q).sqrt())
+                    .fold(f64::INFINITY, f64::min)
+            })
+            .collect();
+        nn.sort_by(f64::total_cmp);
+        assert!(
+            (s - nn[nn.len() / 2]).abs() < 1e-12,
+            "{s} vs {}",
+            nn[nn.len() / 2]
+        );
+    }
+}
