@@ -2,7 +2,10 @@
 //!
 //! Exit codes: 0 success, 2 bad input or usage, 1 internal error.
 
+mod demo;
+mod info;
 mod output;
+mod sample;
 
 use clap::{Parser, Subcommand};
 pub use output::Output;
@@ -35,7 +38,14 @@ struct Cli {
 }
 
 #[derive(Debug, Subcommand)]
-enum Command {}
+enum Command {
+    /// Run the whole job on built-in sample scans (start here).
+    Demo(demo::Args),
+    /// Show what a point-cloud file holds: format, points, bounds, attributes, scans, density.
+    Info(info::Args),
+    /// Generate realistic synthetic scans of cable wells with exact ground truth.
+    Sample(sample::SampleArgs),
+}
 
 /// Parses the command line, runs the command and returns the process exit code.
 pub fn run() -> i32 {
@@ -48,7 +58,11 @@ pub fn run() -> i32 {
         }
     };
     let out = Output::new(&cli.global);
-    let result: anyhow::Result<()> = match cli.command {};
+    let result: anyhow::Result<()> = match cli.command {
+        Command::Demo(a) => demo::run(a, &out),
+        Command::Info(a) => info::run(a, &out),
+        Command::Sample(a) => sample::run(a, &out),
+    };
     match result {
         Ok(()) => 0,
         Err(e) => out.fail(&e),
