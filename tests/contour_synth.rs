@@ -107,14 +107,19 @@ fn trapezoid() {
     check("trapezoid", 200.0, [500_000.0, 4_400_000.0], 6, 5);
 }
 
-/// Writes an SVG of one case to /tmp when CONTOUR_SVG names a shape (debugging aid).
+/// Writes the points, truth and result of one case as JSON to /tmp when CONTOUR_SVG is
+/// `shape[,seed[,yaw]]` (debugging aid).
 #[test]
 fn svg_dump() {
-    let Ok(shape) = std::env::var("CONTOUR_SVG") else {
+    let Ok(spec) = std::env::var("CONTOUR_SVG") else {
         return;
     };
+    let f: Vec<&str> = spec.split(',').collect();
+    let shape = f[0].to_string();
     let o = PlanOptions {
         shape: shape.clone(),
+        seed: f.get(1).and_then(|x| x.parse().ok()).unwrap_or(1),
+        yaw_deg: f.get(2).and_then(|x| x.parse().ok()).unwrap_or(0.0),
         ..Default::default()
     };
     let p = plan(&o).unwrap();
@@ -125,37 +130,7 @@ fn svg_dump() {
         neck: p.neck,
     };
     let r = extract(&input, &ContourOptions::default()).unwrap();
-    let all: Vec<[f64; 2]> = p.outline.iter().chain(r.contour.iter()).copied().collect();
-    let x0 = all.iter().map(|p| p[0]).fold(f64::MAX, f64::min) - 0.5;
-    let y1 = all.iter().map(|p| p[1]).fold(f64::MIN, f64::max) + 0.5;
-    let sc = 200.0;
-    let tx = |p: &[f64; 2]| format!("{:.1},{:.1}", (p[0] - x0) * sc, (y1 - p[1]) * sc);
-    let mut s = String::from("<svg xmlns='http://www.w3.org/2000/svg' width='1400' height='1200'>\n");
-    for (pts, col, rad) in [(&p.floor, "#ccc", 0.6), (&p.walls, "#8a8", 0.6)] {
-        for q in pts.iter().step_by(3) {
-            let (x, y) = tx(q)
-                .split_once(',')
-                .map(|(a, b)| (a.to_string(), b.to_string()))
-                .unwrap();
-            s += &format!("<circle cx='{x}' cy='{y}' r='{rad}' fill='{col}'/>\n");
-        }
-    }
-    for (poly, col) in [(&p.outline, "blue"), (&r.raw, "orange"), (&r.contour, "red")] {
-        let pts: Vec<String> = poly.iter().map(tx).collect();
-        s += &format!(
-            "<polygon points='{}' fill='none' stroke='{col}' stroke-width='1'/>\n",
-            pts.join(" ")
-        );
-    }
-    for q in &r.contour {
-        let (x, y) = tx(q)
-            .split_once(',')
-            .map(|(a, b)| (a.to_string(), b.to_string()))
-            .unwrap();
-        s += &format!("<circle cx='{x}' cy='{y}' r='2' fill='red'/>\n");
-    }
-    s += "</svg>\n";
-    let j = serde_json::json!({"floor": p.floor, "walls": p.walls, "truth": p.outline, "raw": r.raw, "contour": r.contour});
+    let j = serde_json::json!({"floor": p.floor, "walls": p.walls, "truth": p.outline, "raw": r.raw, "contour": r.contour, "neck": p.neck});
     std::fs::write(format!("/tmp/contour_{shape}.json"), j.to_string()).unwrap();
     println!(
         "raw: {} vertices, IoU {:.4}, H {:.4}",
@@ -163,11 +138,12 @@ fn svg_dump() {
         metrics::iou(&r.raw, &p.outline),
         metrics::hausdorff(&r.raw, &p.outline, 0.01)
     );
-    std::fs::write(format!("/tmp/contour_{shape}.svg"), s).unwrap();
     println!(
         "alpha {:?} curve {:?}",
         (r.alpha.chosen, r.alpha.boundary_check),
         r.alpha.curve
     );
-    println!("{} segments", r.segments.len());
+    for s in &r.segments {
+        println!("{s:?} len {:.3}", s.length());
+    }
 }

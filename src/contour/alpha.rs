@@ -9,7 +9,21 @@
 use super::grid::Prepared;
 use super::{ContourOptions, STAGE};
 use crate::error::{Error, Result};
-use spade::{DelaunayTriangulation, Point2, Triangulation};
+use spade::{DelaunayTriangulation, HasPosition, Point2, Triangulation};
+
+/// A triangulation vertex: a grid centroid and whether wall points made it.
+#[derive(Debug, Clone, Copy)]
+struct Vertex {
+    p: Point2<f64>,
+    wall: bool,
+}
+
+impl HasPosition for Vertex {
+    type Scalar = f64;
+    fn position(&self) -> Point2<f64> {
+        self.p
+    }
+}
 
 const NONE: u32 = u32::MAX;
 
@@ -54,14 +68,29 @@ fn circumradius(a: [f64; 2], b: [f64; 2], c: [f64; 2]) -> f64 {
 }
 
 impl Mesh {
-    pub fn new(points: &[[f64; 2]]) -> Result<Mesh> {
-        let verts: Vec<Point2<f64>> = points.iter().map(|p| Point2::new(p[0], p[1])).collect();
-        let t: DelaunayTriangulation<Point2<f64>> = DelaunayTriangulation::bulk_load(verts)
+    /// Triangulates `points`; edges between two `is_wall` points no longer than `wall_link` are
+    /// solid: the alpha disc never passes them (the walls' footprint is the outline).
+    ///
+    /// Longer edges between wall points, up to `wall_gap`, are solid too when they run along the
+    /// wall at both ends (within 25° of the wall direction there): they bridge gaps in the walls'
+    /// footprint, while links across a corner or an arm (at an angle to the walls) stay open.
+    pub fn new(points: &[[f64; 2]], is_wall: &[bool], wall_link: f64, wall_gap: f64) -> Result<Mesh> {
+        let verts: Vec<Vertex> = points
+            .iter()
+            .zip(is_wall.iter().chain(std::iter::repeat(&false)))
+            .map(|(p, w)| Vertex {
+                p: Point2::new(p[0], p[1]),
+                wall: *w,
+            })
+            .collect();
+        let t: DelaunayTriangulation<Vertex> = DelaunayTriangulation::bulk_load(verts)
             .map_err(|e| Error::stage(STAGE, format!("Delaunay triangulation failed: {e:?}")))?;
         let mut pts = vec![[0.0; 2]; t.num_vertices()];
+        let mut wall = vec![false; t.num_vertices()];
         for v in t.vertices() {
             let p = v.position();
             pts[v.fix().index()] = [p.x, p.y];
+            wall[v.fix().index()] = v.data().wall;
         }
         let nf = t.num_inner_faces();
         if nf == 0 {
@@ -113,13 +142,66 @@ impl Mesh {
                 }
             }
         }
+        // Local wall direction at each wall vertex: principal axis of it and its short wall links.
+        let nv = pts.len();
+        let mut mom = vec![[0.0f64; 5]; nv]; // sum dx, dy, dxx, dxy, dyy over linked neighbours
+        for v in &tris {
+            for i in 0..3 {
+                let (a, b) = (v[i] as usize, v[(i + 1) % 3] as usize);
+                if !(wall[a] && wall[b]) {
+                    continue;
+                }
+                let (pa, pb) = (pts[a], pts[b]);
+                let (dx, dy) = (pb[0] - pa[0], pb[1] - pa[1]);
+                if dx.hypot(dy) > wall_link {
+                    continue;
+                }
+                for (k, s) in [(a, 1.0), (b, -1.0)] {
+                    let m = &mut mom[k];
+                    m[0] += s * dx;
+                    m[1] += s * dy;
+                    m[2] += dx * dx;
+                    m[3] += dx * dy;
+                    m[4] += dy * dy;
+                }
+            }
+        }
+        let dir: Vec<Option<[f64; 2]>> = mom
+            .iter()
+            .map(|m| {
+                if m[2] + m[4] <= 0.0 {
+                    return None;
+                }
+                let th = 0.5 * (2.0 * m[3]).atan2(m[2] - m[4]);
+                Some([th.cos(), th.sin()])
+            })
+            .collect();
+        let along = |a: usize, d: [f64; 2]| match dir[a] {
+            Some(w) => (w[0] * d[0] + w[1] * d[1]).abs() >= 25f64.to_radians().cos(),
+            None => false,
+        };
+        // Edge "lengths" for the alpha disc: solid wall links count as zero.
         let elen = tris
             .iter()
             .flat_map(|v| {
                 let p = v.map(|i| pts[i as usize]);
+                let w = v.map(|i| wall[i as usize]);
                 [0, 1, 2].map(|i| {
-                    let (a, b) = (p[i], p[(i + 1) % 3]);
-                    (a[0] - b[0]).hypot(a[1] - b[1])
+                    let j = (i + 1) % 3;
+                    let (a, b) = (p[i], p[j]);
+                    let l = (a[0] - b[0]).hypot(a[1] - b[1]);
+                    let solid = w[i]
+                        && w[j]
+                        && (l <= wall_link
+                            || (l <= wall_gap && {
+                                let d = [(b[0] - a[0]) / l, (b[1] - a[1]) / l];
+                                along(v[i] as usize, d) && along(v[j] as usize, d)
+                            }));
+                    if solid {
+                        0.0
+                    } else {
+                        l
+                    }
                 })
             })
             .collect();
@@ -400,7 +482,7 @@ pub(crate) struct Shape {
 
 /// Adaptive alpha: boundary condition checking, then curvature complexity analysis.
 pub(crate) fn adaptive(pts: &Prepared, opts: &ContourOptions) -> Result<Shape> {
-    let mesh = Mesh::new(&pts.pts)?;
+    let mesh = Mesh::new(&pts.pts, &pts.is_wall, opts.wall_link * pts.cell, opts.wall_gap)?;
     let n = mesh.pts.len();
     let need = ((1.0 - opts.small_component_share) * n as f64).ceil() as usize;
     let need = need.clamp(1, n);

@@ -12,6 +12,8 @@ pub(crate) struct Prepared {
     pub origin: [f64; 2],
     /// Grid centroids of floor + wall points: what is triangulated.
     pub pts: Vec<[f64; 2]>,
+    /// Whether the cell of each of `pts` holds wall points.
+    pub is_wall: Vec<bool>,
     /// All wall points (minus the neck shaft), full resolution: what lines and arcs are fitted to.
     pub walls: Vec<[f64; 2]>,
     /// The grid cell (metres).
@@ -82,8 +84,11 @@ impl Prepared {
             })
             .map(|p| [p[0] - origin[0], p[1] - origin[1]])
             .collect();
-        let floor = input.floor.iter().map(|p| [p[0] - origin[0], p[1] - origin[1]]);
-        let pts = downsample(floor.chain(walls.iter().copied()), cell);
+        let floor = input
+            .floor
+            .iter()
+            .map(|p| ([p[0] - origin[0], p[1] - origin[1]], false));
+        let (pts, is_wall) = downsample(floor.chain(walls.iter().map(|p| (*p, true))), cell);
         if pts.len() < 3 {
             return Err(Error::stage(
                 STAGE,
@@ -97,16 +102,21 @@ impl Prepared {
         Ok(Prepared {
             origin,
             pts,
+            is_wall,
             walls,
             cell,
         })
     }
 }
 
-/// One centroid per occupied grid cell, in a deterministic order (by cell).
-fn downsample(points: impl Iterator<Item = [f64; 2]> + Clone, cell: f64) -> Vec<[f64; 2]> {
+/// One centroid per occupied grid cell, in a deterministic order (by cell), and whether the cell
+/// holds any wall point (items are `(position, is_wall)`).
+fn downsample(
+    points: impl Iterator<Item = ([f64; 2], bool)> + Clone,
+    cell: f64,
+) -> (Vec<[f64; 2]>, Vec<bool>) {
     let (mut x0, mut y0, mut x1, mut y1) = (f64::MAX, f64::MAX, f64::MIN, f64::MIN);
-    for p in points.clone() {
+    for (p, _) in points.clone() {
         x0 = x0.min(p[0]);
         y0 = y0.min(p[1]);
         x1 = x1.max(p[0]);
@@ -119,44 +129,50 @@ fn downsample(points: impl Iterator<Item = [f64; 2]> + Clone, cell: f64) -> Vec<
         let iy = (((p[1] - y0) / cell).floor() as u64).min(ny - 1);
         (ix, iy)
     };
-    let mut acc: Vec<[f64; 3]> = Vec::new();
-    if nx.saturating_mul(ny) <= 8_000_000 {
+    // Per cell: sum x, sum y, count, wall count.
+    let mut acc: Vec<[f64; 4]> = Vec::new();
+    let add = |a: &mut [f64; 4], p: [f64; 2], w: bool| {
+        a[0] += p[0];
+        a[1] += p[1];
+        a[2] += 1.0;
+        if w {
+            a[3] += 1.0;
+        }
+    };
+    let order: Vec<usize> = if nx.saturating_mul(ny) <= 2_000_000 {
         let mut slot = vec![u32::MAX; (nx * ny) as usize];
-        for p in points {
+        for (p, w) in points {
             let (ix, iy) = key(&p);
             let s = &mut slot[(iy * nx + ix) as usize];
             if *s == u32::MAX {
                 *s = acc.len() as u32;
-                acc.push([0.0; 3]);
+                acc.push([0.0; 4]);
             }
-            let a = &mut acc[*s as usize];
-            a[0] += p[0];
-            a[1] += p[1];
-            a[2] += 1.0;
+            add(&mut acc[*s as usize], p, w);
         }
-        // Re-order by cell so the result does not depend on the input order.
-        let mut out = Vec::with_capacity(acc.len());
-        for s in slot.iter().filter(|s| **s != u32::MAX) {
-            let a = acc[*s as usize];
-            out.push([a[0] / a[2], a[1] / a[2]]);
-        }
-        out
+        slot.iter()
+            .filter(|s| **s != u32::MAX)
+            .map(|s| *s as usize)
+            .collect()
     } else {
         let mut map: HashMap<(u64, u64), usize> = HashMap::new();
-        for p in points {
+        for (p, w) in points {
             let k = key(&p);
             let i = *map.entry(k).or_insert_with(|| {
-                acc.push([0.0; 3]);
+                acc.push([0.0; 4]);
                 acc.len() - 1
             });
-            acc[i][0] += p[0];
-            acc[i][1] += p[1];
-            acc[i][2] += 1.0;
+            add(&mut acc[i], p, w);
         }
         let mut keys: Vec<((u64, u64), usize)> = map.into_iter().collect();
         keys.sort_unstable();
-        keys.into_iter()
-            .map(|(_, i)| [acc[i][0] / acc[i][2], acc[i][1] / acc[i][2]])
-            .collect()
-    }
+        keys.into_iter().map(|(_, i)| i).collect()
+    };
+    order
+        .into_iter()
+        .map(|i| {
+            let a = acc[i];
+            ([a[0] / a[2], a[1] / a[2]], a[3] > 0.0)
+        })
+        .unzip()
 }

@@ -63,12 +63,19 @@ pub struct ContourOptions {
     /// Share of the points that may stay outside the one component (small components, strays);
     /// 0 is the paper's strict "every point on the boundary or inside".
     pub small_component_share: f64,
+    /// Wall points closer than this many grid cells are joined by a solid link the alpha disc
+    /// cannot pass (their footprint is the outline); 0 treats wall points like floor points.
+    pub wall_link: f64,
+    /// Gaps in the walls' footprint up to this length (metres) are bridged when the wall runs on
+    /// straight across them; keep it below the narrowest arm.
+    pub wall_gap: f64,
     /// Grid cell for the 2-D downsampling before triangulation (metres); `None` = automatic.
     pub grid: Option<f64>,
     /// Target number of grid points for the automatic grid cell.
     pub target_points: usize,
-    /// Fitting tolerance of lines and arcs to the outline (metres); `None` = from the grid cell.
-    pub tolerance: Option<f64>,
+    /// Largest distance of the alpha outline's vertices from a line or arc that still belongs to
+    /// it (metres).
+    pub tolerance: f64,
     /// Distance from the rough outline within which wall points support a line or arc (metres).
     pub fit_band: f64,
     /// Arcs with a larger radius are treated as lines (metres).
@@ -87,9 +94,11 @@ impl Default for ContourOptions {
             settle: 0.1,
             max_area_growth: 0.05,
             small_component_share: 0.01,
+            wall_link: 3.0,
+            wall_gap: 0.4,
             grid: None,
             target_points: 12_000,
-            tolerance: None,
+            tolerance: 0.008,
             fit_band: 0.04,
             max_arc_radius: 5.0,
         }
@@ -159,10 +168,8 @@ fn check_options(o: &ContourOptions) -> Result<()> {
             return bad("grid must be a positive number");
         }
     }
-    if let Some(t) = o.tolerance {
-        if !(t.is_finite() && t > 0.0) {
-            return bad("tolerance must be a positive number");
-        }
+    if !(o.tolerance.is_finite() && o.tolerance > 0.0) {
+        return bad("tolerance must be a positive number");
     }
     if !(o.fit_band.is_finite() && o.fit_band > 0.0) {
         return bad("fit_band must be a positive number");

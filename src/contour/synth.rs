@@ -227,15 +227,25 @@ pub fn plan(o: &PlanOptions) -> Option<Plan> {
         let s = outline.iter().fold([0.0, 0.0], |a, p| [a[0] + p[0], a[1] + p[1]]);
         [s[0] / n, s[1] / n]
     };
-    // An interior point near the centroid (the scanner stands there, under the neck).
-    let mut station = centroid;
-    for _ in 0..1000 {
-        if inside(station, &outline) {
-            break;
-        }
-        station = [rng.range(x0, x1), rng.range(y0, y1)];
-    }
+    // The scanner stands under the neck: an interior point with room for the neck, the one
+    // nearest the centroid among random candidates.
     let neck_r = 0.35;
+    let clearance = |c: [f64; 2]| {
+        outline
+            .iter()
+            .map(|q| (q[0] - c[0]).hypot(q[1] - c[1]))
+            .fold(f64::MAX, f64::min)
+    };
+    let mut station = centroid;
+    let mut best = f64::MAX;
+    for _ in 0..400 {
+        let c = [rng.range(x0, x1), rng.range(y0, y1)];
+        let d = (c[0] - centroid[0]).hypot(c[1] - centroid[1]);
+        if d < best && inside(c, &outline) && clearance(c) > neck_r + 0.1 {
+            best = d;
+            station = c;
+        }
+    }
     let stripes: Vec<([f64; 2], [f64; 2], f64)> = if o.holes {
         (0..3)
             .map(|_| {

@@ -39,6 +39,8 @@ struct Prim {
     geom: Geom,
     /// Wall points supporting it (local coordinates).
     support: Vec<[f64; 2]>,
+    /// A fillet between the two lines around it (its sweep comes from them, not from the loop).
+    fillet: bool,
 }
 
 /// Sampling step of arcs in the output polyline (metres).
@@ -136,6 +138,7 @@ fn segment_loop(l: &[[f64; 2]], tol: f64, max_r: f64) -> Vec<Prim> {
                 len,
                 geom,
                 support: Vec::new(),
+                fillet: false,
             }
         })
         .collect();
@@ -357,6 +360,113 @@ fn junction(a: &Geom, b: &Geom, q: [f64; 2], tol: f64) -> ([f64; 2], [f64; 2]) {
     }
 }
 
+/// Pieces shorter than this along the outline are not walls of their own (metres).
+const LONG: f64 = 0.12;
+
+fn rough_len(p: &Prim, l: &[[f64; 2]]) -> f64 {
+    piece_points(l, p.s, p.len)
+        .windows(2)
+        .map(|w| metrics::dist(w[0], w[1]))
+        .sum()
+}
+
+/// Robust standard deviation of the support's distances from a line.
+fn line_sigma(line: &Line, pts: &[[f64; 2]]) -> f64 {
+    if pts.is_empty() {
+        return 0.0;
+    }
+    let mut r: Vec<f64> = pts.iter().map(|p| line.side(*p).abs()).collect();
+    let k = r.len() / 2;
+    let (_, m, _) = r.select_nth_unstable_by(k, |a, b| a.total_cmp(b));
+    1.4826 * *m
+}
+
+/// Corners between long walls: the short pieces between two long lines are replaced by a fillet
+/// arc when the wall points near the lines' intersection leave both lines on the inner side of the
+/// turn (a rounded corner), else by nothing (a sharp corner at the intersection).
+fn corners_pass(prims: Vec<Prim>, l: &[[f64; 2]], tol: f64) -> Vec<Prim> {
+    let n = prims.len();
+    let lens: Vec<f64> = prims.iter().map(|p| rough_len(p, l)).collect();
+    let long: Vec<bool> = (0..n)
+        .map(|i| {
+            lens[i] >= LONG
+                && match prims[i].geom {
+                    Geom::Line(_) => true,
+                    Geom::Arc(..) => prims[i].support.len() >= MIN_SUPPORT,
+                }
+        })
+        .collect();
+    if long.iter().filter(|x| **x).count() < 3 {
+        return prims;
+    }
+    let Some(first) = long.iter().position(|x| *x) else {
+        return prims;
+    };
+    let idx: Vec<usize> = (0..n).map(|k| (first + k) % n).collect();
+    let mut out: Vec<Prim> = Vec::with_capacity(n);
+    let mut k = 0;
+    while k < n {
+        let a = idx[k];
+        out.push(prims[a].clone());
+        let mut shorts = Vec::new();
+        k += 1;
+        while k < n && !long[idx[k]] {
+            shorts.push(idx[k]);
+            k += 1;
+        }
+        let b = idx[k % n];
+        let (Geom::Line(la), Geom::Line(lb)) = (prims[a].geom, prims[b].geom) else {
+            out.extend(shorts.iter().map(|i| prims[*i].clone()));
+            continue;
+        };
+        let Some(corner) = la.intersect(&lb, 10f64.to_radians().sin()) else {
+            out.extend(shorts.iter().map(|i| prims[*i].clone()));
+            continue;
+        };
+        let turn = if cross(la.d, lb.d) > 0.0 { 1.0 } else { -1.0 };
+        let reach = (0.9 * lens[a].min(lens[b])).min(0.8);
+        let off = (1.5 * tol)
+            .max(4.0 * line_sigma(&la, &prims[a].support))
+            .max(4.0 * line_sigma(&lb, &prims[b].support));
+        let cand: Vec<[f64; 2]> = std::iter::once(a)
+            .chain(shorts.iter().copied())
+            .chain(std::iter::once(b))
+            .flat_map(|i| prims[i].support.iter().copied())
+            .filter(|q| {
+                metrics::dist(*q, corner) <= reach && turn * la.side(*q) > off && turn * lb.side(*q) > off
+            })
+            .collect();
+        let s0 = shorts.first().map(|i| prims[*i].s).unwrap_or(prims[b].s);
+        let len0: usize = shorts.iter().map(|i| prims[*i].len).sum();
+        let fillet = if cand.len() >= 8 {
+            let r0 = fit_circle(&cand).map(|c| c.0.r).unwrap_or(0.1).min(reach);
+            fit_fillet(&la, &lb, &cand, r0, NOISE_FLOOR).filter(|(c, t1, t2)| {
+                c.r >= 0.01
+                    && la.at(*t1) <= la.at(l[(prims[a].s + prims[a].len) % l.len()]) + reach
+                    && metrics::dist(*t1, corner) <= reach
+                    && metrics::dist(*t2, corner) <= reach
+            })
+        } else {
+            None
+        };
+        match fillet {
+            Some((c, _, _)) => out.push(Prim {
+                s: s0,
+                len: len0,
+                geom: Geom::Arc(c, turn > 0.0),
+                support: cand,
+                fillet: true,
+            }),
+            None => {
+                if let Some(last) = out.last_mut() {
+                    last.len += len0;
+                }
+            }
+        }
+    }
+    out
+}
+
 /// Builds the segments; `Err(i)` names a primitive that collapsed (to drop before retrying).
 fn build(prims: &mut [Prim], l: &[[f64; 2]], tol: f64) -> std::result::Result<Vec<Segment>, usize> {
     let n = prims.len();
@@ -416,12 +526,14 @@ fn build(prims: &mut [Prim], l: &[[f64; 2]], tol: f64) -> std::result::Result<Ve
                     radius: c.r,
                     ccw,
                 };
-                let want = swept(c.c, &piece_points(l, prims[j].s, prims[j].len));
                 let got = seg.sweep();
-                if got.signum() != want.signum()
-                    || (got - want).abs() > std::f64::consts::FRAC_PI_2 + 0.2
-                    || seg.length() < 1e-4
-                {
+                let bad = if prims[j].fillet {
+                    got.abs() > std::f64::consts::PI
+                } else {
+                    let want = swept(c.c, &piece_points(l, prims[j].s, prims[j].len));
+                    got.signum() != want.signum() || (got - want).abs() > std::f64::consts::FRAC_PI_2 + 0.2
+                };
+                if bad || seg.length() < 1e-4 {
                     return Err(j);
                 }
                 segs.push(seg);
@@ -458,19 +570,33 @@ pub(crate) fn vectorize(pts: &Prepared, outline: &[[f64; 2]], opts: &ContourOpti
             "the alpha shape outline has fewer than 3 vertices",
         ));
     }
-    let tol = opts.tolerance.unwrap_or((0.6 * pts.cell).max(0.01));
+    let tol = opts.tolerance;
     let reach = (4.0 * tol).max(0.05);
 
     let mut prims = segment_loop(&l, tol, opts.max_arc_radius);
     if prims.len() >= 2 {
         refit(&mut prims, &l, &pts.walls, opts.fit_band);
         merge_collinear(&mut prims, &l, tol);
+        prims = corners_pass(prims, &l, tol);
         let mut tries = 0;
         while prims.len() >= 2 && tries < 64 {
             tries += 1;
             match build(&mut prims, &l, tol) {
                 Ok(segs) => {
                     let c = sample(&segs);
+                    if std::env::var("CONTOUR_DEBUG").is_ok() {
+                        eprintln!(
+                            "vectorized: {} prims, {} segs, area {:.4}, simple {}, H {:.4}",
+                            prims.len(),
+                            segs.len(),
+                            metrics::area(&c),
+                            metrics::is_simple(&c),
+                            metrics::hausdorff(&c, &l, 0.05)
+                        );
+                        for p in prims.iter() {
+                            eprintln!("  {:?} len {} support {}", p.geom, p.len, p.support.len());
+                        }
+                    }
                     if acceptable(&c, &l, reach) {
                         return Ok(Vectorized {
                             contour: c,
