@@ -41,6 +41,8 @@ struct Prim {
     support: Vec<[f64; 2]>,
     /// A fillet between the two lines around it (its sweep comes from them, not from the loop).
     fillet: bool,
+    /// How many wall points support it (0 when it stands on the outline's vertices only).
+    walls: usize,
 }
 
 /// Sampling step of arcs in the output polyline (metres).
@@ -139,6 +141,7 @@ fn segment_loop(l: &[[f64; 2]], tol: f64, max_r: f64) -> Vec<Prim> {
                 geom,
                 support: Vec::new(),
                 fillet: false,
+                walls: 0,
             }
         })
         .collect();
@@ -249,7 +252,9 @@ const MIN_SUPPORT: usize = 10;
 const NOISE_FLOOR: f64 = 0.003;
 
 fn refit_one(p: &mut Prim, l: &[[f64; 2]]) {
+    p.walls = p.support.len();
     if p.support.len() < MIN_SUPPORT {
+        p.walls = 0;
         p.support = piece_points(l, p.s, p.len);
     }
     match p.geom {
@@ -285,7 +290,12 @@ fn merge_collinear(prims: &mut Vec<Prim>, l: &[[f64; 2]], tol: f64) {
                 {
                     let other = prims[j].clone();
                     prims[i].len += other.len;
-                    prims[i].support.extend(other.support);
+                    if prims[i].walls == 0 {
+                        prims[i].support.clear();
+                    }
+                    if other.walls > 0 {
+                        prims[i].support.extend(other.support);
+                    }
                     refit_one(&mut prims[i], l);
                     prims.remove(j);
                     changed = true;
@@ -387,13 +397,22 @@ fn line_sigma(line: &Line, pts: &[[f64; 2]]) -> f64 {
 fn corners_pass(prims: Vec<Prim>, l: &[[f64; 2]], tol: f64) -> Vec<Prim> {
     let n = prims.len();
     let lens: Vec<f64> = prims.iter().map(|p| rough_len(p, l)).collect();
+    // Wall points per metre; a piece with far fewer than the typical wall has no wall behind it
+    // (the floor's edge at a gap in the walls, a duct mouth): not a wall of its own.
+    let mut dens: Vec<f64> = (0..n)
+        .filter(|i| lens[*i] >= LONG)
+        .map(|i| prims[i].walls as f64 / lens[i])
+        .collect();
+    dens.sort_by(|a, b| a.total_cmp(b));
+    let typical = dens.get(dens.len() / 2).copied().unwrap_or(0.0);
+    // Long walls are lines; arcs and short pieces between two of them that meet at an angle are
+    // the corner's shape (a fillet or nothing).
     let long: Vec<bool> = (0..n)
         .map(|i| {
             lens[i] >= LONG
-                && match prims[i].geom {
-                    Geom::Line(_) => true,
-                    Geom::Arc(..) => prims[i].support.len() >= MIN_SUPPORT,
-                }
+                && matches!(prims[i].geom, Geom::Line(_))
+                && prims[i].walls >= MIN_SUPPORT
+                && prims[i].walls as f64 / lens[i] >= 0.2 * typical
         })
         .collect();
     if long.iter().filter(|x| **x).count() < 3 {
@@ -454,6 +473,7 @@ fn corners_pass(prims: Vec<Prim>, l: &[[f64; 2]], tol: f64) -> Vec<Prim> {
                 s: s0,
                 len: len0,
                 geom: Geom::Arc(c, turn > 0.0),
+                walls: cand.len(),
                 support: cand,
                 fillet: true,
             }),
@@ -556,9 +576,15 @@ fn sample(segs: &[Segment]) -> Vec<[f64; 2]> {
     out
 }
 
-/// The outline is acceptable: simple, counter-clockwise and within `reach` of the alpha outline.
+/// The outline is acceptable: simple, counter-clockwise, of about the alpha outline's area and
+/// nowhere far from it (it may cut across notches of the alpha outline at gaps in the walls).
 fn acceptable(c: &[[f64; 2]], l: &[[f64; 2]], reach: f64) -> bool {
-    c.len() >= 3 && metrics::area(c) > 0.0 && metrics::is_simple(c) && metrics::hausdorff(c, l, 0.05) <= reach
+    let (ac, al) = (metrics::area(c), metrics::area(l));
+    c.len() >= 3
+        && ac > 0.0
+        && (ac - al).abs() <= 0.1 * al
+        && metrics::is_simple(c)
+        && metrics::directed_hausdorff(c, l, 0.05) <= reach
 }
 
 pub(crate) fn vectorize(pts: &Prepared, outline: &[[f64; 2]], opts: &ContourOptions) -> Result<Vectorized> {
@@ -571,7 +597,7 @@ pub(crate) fn vectorize(pts: &Prepared, outline: &[[f64; 2]], opts: &ContourOpti
         ));
     }
     let tol = opts.tolerance;
-    let reach = (4.0 * tol).max(0.05);
+    let reach = opts.wall_gap.max(0.1);
 
     let mut prims = segment_loop(&l, tol, opts.max_arc_radius);
     if prims.len() >= 2 {
