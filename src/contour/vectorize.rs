@@ -371,7 +371,7 @@ fn junction(a: &Geom, b: &Geom, q: [f64; 2], tol: f64) -> ([f64; 2], [f64; 2]) {
 }
 
 /// Pieces shorter than this along the outline are not walls of their own (metres).
-const LONG: f64 = 0.12;
+const LONG: f64 = 0.2;
 
 fn rough_len(p: &Prim, l: &[[f64; 2]]) -> f64 {
     piece_points(l, p.s, p.len)
@@ -450,6 +450,7 @@ fn corners_pass(prims: Vec<Prim>, l: &[[f64; 2]], tol: f64) -> Vec<Prim> {
         let cand: Vec<[f64; 2]> = std::iter::once(a)
             .chain(shorts.iter().copied())
             .chain(std::iter::once(b))
+            .filter(|i| prims[*i].walls > 0)
             .flat_map(|i| prims[i].support.iter().copied())
             .filter(|q| {
                 metrics::dist(*q, corner) <= reach && turn * la.side(*q) > off && turn * lb.side(*q) > off
@@ -460,7 +461,10 @@ fn corners_pass(prims: Vec<Prim>, l: &[[f64; 2]], tol: f64) -> Vec<Prim> {
         let fillet = if cand.len() >= 8 {
             let r0 = fit_circle(&cand).map(|c| c.0.r).unwrap_or(0.1).min(reach);
             fit_fillet(&la, &lb, &cand, r0, NOISE_FLOOR).filter(|(c, t1, t2)| {
+                // As many wall points as a wall of that length has (at least a third).
+                let arc_len = c.r * cross(la.d, lb.d).atan2(dot(la.d, lb.d)).abs();
                 c.r >= 0.01
+                    && cand.len() as f64 >= 0.3 * typical * arc_len
                     && la.at(*t1) <= la.at(l[(prims[a].s + prims[a].len) % l.len()]) + reach
                     && metrics::dist(*t1, corner) <= reach
                     && metrics::dist(*t2, corner) <= reach
