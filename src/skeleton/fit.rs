@@ -1,10 +1,11 @@
-//! Maximum inscribed sphere per seed: for a seed surface point, the local cable axis direction is the
-//! direction the surrounding normals are all perpendicular to (smallest eigenvector of the normal
-//! tensor); in the cross-section plane normal to it, the inscribed circle tangent to the surface at
-//! the seed (centre = seed + R·normal) is found by a curvature vote of the neighbours and refined by a
-//! robust geometric circle fit. Its centre is the medial (axis) point of the seed, its radius the
-//! local cable radius. Seeds whose neighbourhood is not a tube of plausible radius (planes of
-//! brackets and boxes, box edges, thin rungs, buckets, mist) give nothing.
+//! Maximum inscribed sphere per seed: for a seed surface point, the local cable direction is the
+//! principal axis of its neighbourhood; in the cross-section plane normal to it, the circle through
+//! the seed that most neighbours lie on is found from sampled hypotheses (seed + two neighbours) and
+//! refined by a robust geometric fit; the direction is then re-estimated from that circle's inliers
+//! only (so a touching neighbour cable does not tilt it) and the fit repeated. The circle's centre is
+//! the medial (axis) point of the seed, its radius the local cable radius. No normals are needed,
+//! which matters on sparse scans (a few points across a cable). Seeds whose neighbourhood is not a
+//! tube of plausible radius (planes, box edges, thin rungs, buckets, mist) give nothing.
 
 use super::geom::*;
 use crate::cloud::SpatialIndex;
@@ -24,162 +25,181 @@ pub struct AxisPoint {
 /// Parameters of the per-seed fits (all lengths in metres).
 #[derive(Debug, Clone, Copy)]
 pub struct FitParams {
+    /// Neighbourhood radius of a seed (long enough along a cable for its direction).
     pub rho: f64,
     pub r_min: f64,
     pub r_max: f64,
-    /// Surface noise scale (RMS), from the measured local thickness.
+    /// Inlier band of the circle fits (about 2.5 × the surface noise).
     pub eps: f64,
+    /// Most neighbours used per seed (a deterministic subsample beyond that).
+    pub max_neighbours: usize,
+    /// Random circle hypotheses per seed.
+    pub hypotheses: usize,
 }
 
-/// Fits every seed in parallel; returns the accepted medial points in seed order.
+/// Fits every seed in parallel; returns the accepted medial points in seed order, with the RMS
+/// residual of each fit.
 pub fn axis_points(
     pts: &[V3],
-    nrm: &[(V3, f64)],
     index: &SpatialIndex,
     seeds: &[usize],
     fp: &FitParams,
-) -> Vec<AxisPoint> {
+) -> Vec<(AxisPoint, f64)> {
     seeds
         .par_iter()
-        .filter_map(|&s| {
-            let first = fit_seed(pts, nrm, index, s, fp.rho, fp)?;
-            if first.r > 1.2 * fp.rho {
-                // Wide cable: refit over a neighbourhood matched to its radius.
-                let rho2 = (1.1 * first.r).min(2.0 * fp.rho).max(fp.rho);
-                return fit_seed(pts, nrm, index, s, rho2, fp).or(Some(first));
-            }
-            Some(first)
+        .filter_map(|&s| fit_seed(pts, index, s, fp))
+        .collect()
+}
+
+/// The circle through the origin and two points, `None` when they are (nearly) collinear.
+fn circle_through_origin(a: [f64; 2], b: [f64; 2]) -> Option<Circle> {
+    // |c|² = |c − a|² and |c|² = |c − b|²  ⇒  2 c·a = |a|², 2 c·b = |b|².
+    let det = 2.0 * (a[0] * b[1] - a[1] * b[0]);
+    if det.abs() < 1e-12 {
+        return None;
+    }
+    let la = a[0] * a[0] + a[1] * a[1];
+    let lb = b[0] * b[0] + b[1] * b[1];
+    let cx = (la * b[1] - lb * a[1]) / det;
+    let cy = (a[0] * lb - b[0] * la) / det;
+    Some(Circle {
+        c: [cx, cy],
+        r: cx.hypot(cy),
+    })
+}
+
+fn project(pts: &[V3], nb: &[usize], o: V3, u: V3, v: V3) -> Vec<[f64; 2]> {
+    nb.iter()
+        .map(|&j| {
+            let w = sub(pts[j], o);
+            [dot(w, u), dot(w, v)]
         })
         .collect()
 }
 
-fn fit_seed(
-    pts: &[V3],
-    nrm: &[(V3, f64)],
-    index: &SpatialIndex,
-    s: usize,
-    rho: f64,
-    fp: &FitParams,
-) -> Option<AxisPoint> {
-    let ps = pts[s];
-    let ns = nrm[s].0;
-    if norm(ns) < 0.5 {
-        return None;
-    }
-    let nb = index.within(&ps, rho);
-    if nb.len() < 10 {
-        return None;
-    }
-    // Axis direction: the normals of a tube all lie in the cross-section plane.
-    let mut t = Cov::default();
-    for &j in &nb {
-        let n = nrm[j].0;
-        if norm(n) > 0.5 {
-            t.add(n, 1.0);
+/// Best circle through the seed (the origin) by sampled hypotheses, refined on its inliers.
+fn seed_circle(q: &[[f64; 2]], fp: &FitParams, rng: &mut crate::rng::Rng) -> Option<(Circle, f64, usize)> {
+    let n = q.len();
+    let mut best: Option<(usize, Circle)> = None;
+    for _ in 0..fp.hypotheses {
+        let a = rng.below(n);
+        let b = rng.below(n);
+        if a == b {
+            continue;
+        }
+        let Some(c) = circle_through_origin(q[a], q[b]) else {
+            continue;
+        };
+        if c.r < 0.7 * fp.r_min || c.r > 1.3 * fp.r_max {
+            continue;
+        }
+        let cnt = q
+            .iter()
+            .filter(|p| ((p[0] - c.c[0]).hypot(p[1] - c.c[1]) - c.r).abs() < fp.eps)
+            .count();
+        if best.is_none_or(|(k, _)| cnt > k) {
+            best = Some((cnt, c));
         }
     }
-    let (vals, vecs) = sym_eigen(t.raw());
-    if vals[1] < 0.02 || vals[2] > 0.5 * vals[1] {
-        return None; // flat (one normal direction) or blob (normals in every direction)
-    }
-    let d = vecs[2];
-    let (u, v) = basis(d);
-    let mut n2 = [dot(ns, u), dot(ns, v)];
-    let l = n2[0].hypot(n2[1]);
-    if l < 0.7 {
+    let (_, c0) = best?;
+    let (c1, _, _) = fit_circle_geometric(q, c0, 2.0 * fp.eps, None, 6)?;
+    fit_circle_geometric(q, c1, 1.5 * fp.eps, None, 6)
+}
+
+fn fit_seed(pts: &[V3], index: &SpatialIndex, s: usize, fp: &FitParams) -> Option<(AxisPoint, f64)> {
+    let ps = pts[s];
+    let mut nb = index.within(&ps, fp.rho);
+    if nb.len() < 8 {
         return None;
     }
-    n2 = [n2[0] / l, n2[1] / l];
-    let q: Vec<[f64; 2]> = nb
+    nb.sort_unstable();
+    if nb.len() > fp.max_neighbours {
+        let step = nb.len() as f64 / fp.max_neighbours as f64;
+        nb = (0..fp.max_neighbours)
+            .map(|k| nb[(k as f64 * step) as usize])
+            .collect();
+        if !nb.contains(&s) {
+            nb.push(s);
+        }
+    }
+    // Direction: principal axis of the neighbourhood (a cable is long within it).
+    let mut cov = Cov::default();
+    for &j in &nb {
+        cov.add(sub(pts[j], ps), 1.0);
+    }
+    let (vals, vecs) = sym_eigen(cov.central());
+    if vals[0] <= 0.0 || vals[1] > 0.6 * vals[0] {
+        return None;
+    }
+    let mut rng = crate::rng::Rng::stream(0x5eed, s as u64);
+    let mut d = vecs[0];
+    let mut result = None;
+    for round in 0..2 {
+        let (u, v) = basis(d);
+        let q = project(pts, &nb, ps, u, v);
+        let (c, rms, n_in) = seed_circle(&q, fp, &mut rng)?;
+        let inl: Vec<usize> = nb
+            .iter()
+            .zip(&q)
+            .filter(|(_, w)| ((w[0] - c.c[0]).hypot(w[1] - c.c[1]) - c.r).abs() < 1.5 * fp.eps)
+            .map(|(j, _)| *j)
+            .collect();
+        result = Some((c, rms, n_in, u, v, inl.clone()));
+        if round == 0 {
+            // Re-estimate the direction from this cable's own points only.
+            let mut ci = Cov::default();
+            for &j in &inl {
+                ci.add(sub(pts[j], ps), 1.0);
+            }
+            let (vv, ve) = sym_eigen(ci.central());
+            if inl.len() < 6 || vv[1] > 0.5 * vv[0] {
+                break;
+            }
+            d = if dot(ve[0], d) < 0.0 {
+                scale(ve[0], -1.0)
+            } else {
+                ve[0]
+            };
+        }
+    }
+    let (c, rms, n_in, u, v, inl) = result?;
+    if c.r < 0.7 * fp.r_min || c.r > 1.3 * fp.r_max || n_in < 6 || 3 * n_in < nb.len() {
+        return None;
+    }
+    let inside = nb
+        .iter()
+        .filter(|&&j| {
+            let w = sub(pts[j], ps);
+            (dot(w, u) - c.c[0]).hypot(dot(w, v) - c.c[1]) < 0.6 * c.r
+        })
+        .count();
+    if 5 * inside > n_in {
+        return None;
+    }
+    let seed_res = (c.c[0].hypot(c.c[1]) - c.r).abs();
+    if seed_res > 1.5 * fp.eps || rms > 0.8 * fp.eps {
+        return None;
+    }
+    let mut angles: Vec<f64> = inl
         .iter()
         .map(|&j| {
             let w = sub(pts[j], ps);
-            [dot(w, u), dot(w, v)]
+            (dot(w, v) - c.c[1]).atan2(dot(w, u) - c.c[0])
         })
         .collect();
-    // Curvature vote: the circle tangent at the seed with signed curvature k passes through w when
-    // k = 2 (n·w) / |w|².
-    let kmax = 1.0 / (0.7 * fp.r_min);
-    let kmin = 1.0 / (1.3 * fp.r_max);
-    let mut ks: Vec<f64> = q
-        .iter()
-        .filter_map(|w| {
-            let l2 = w[0] * w[0] + w[1] * w[1];
-            if l2 < (0.4 * rho).powi(2) {
-                return None;
-            }
-            let k = 2.0 * (n2[0] * w[0] + n2[1] * w[1]) / l2;
-            (k.abs() <= kmax && k.abs() >= 0.5 * kmin).then_some(k)
-        })
-        .collect();
-    if ks.len() < 6 {
-        return None;
-    }
-    ks.sort_by(f64::total_cmp);
-    let width = (8.0 * fp.eps / (rho * rho)).max(0.12 * kmin);
-    let mut best = (0usize, 0usize);
-    let mut j = 0usize;
-    for i in 0..ks.len() {
-        while ks[i] - ks[j] > width {
-            j += 1;
-        }
-        if i + 1 - j > best.1 - best.0 {
-            best = (j, i + 1);
-        }
-    }
-    let k0 = ks[best.0..best.1].iter().sum::<f64>() / (best.1 - best.0) as f64;
-    if k0.abs() < 0.5 * kmin {
-        return None;
-    }
-    let r0 = 1.0 / k0.abs();
-    let sign = k0.signum();
-    let init = Circle {
-        c: [sign * r0 * n2[0], sign * r0 * n2[1]],
-        r: r0,
-    };
-    let clip = (3.0 * fp.eps).max(0.25 * r0);
-    let (c1, _, _) = fit_circle_geometric(&q, init, clip, None, 6)?;
-    let clip2 = (3.0 * fp.eps).max(0.12 * c1.r);
-    let (c, rms, n_in) = fit_circle_geometric(&q, c1, clip2, None, 6)?;
-    if c.r < 0.7 * fp.r_min || c.r > 1.3 * fp.r_max {
-        return None;
-    }
-    // The seed itself must lie on the circle, the fit must be tight and cover a real arc.
-    let seed_res = (c.c[0].hypot(c.c[1]) - c.r).abs();
-    if seed_res > clip2 || rms > (1.6 * fp.eps).max(0.06 * c.r) || n_in < 8 || 2 * n_in < nb.len() {
-        return None;
-    }
-    let mut angles = Vec::with_capacity(q.len());
-    let mut normal_angles = Vec::with_capacity(q.len());
-    for (w, &j) in q.iter().zip(&nb) {
-        if ((w[0] - c.c[0]).hypot(w[1] - c.c[1]) - c.r).abs() >= clip2 {
-            continue;
-        }
-        angles.push((w[1] - c.c[1]).atan2(w[0] - c.c[0]));
-        // The surface normal, oriented away from the centre: radial on a tube; on a sharp edge
-        // fitted by a circle the normals bunch at the two face directions instead.
-        let n = nrm[j].0;
-        let (mut a, mut b) = (dot(n, u), dot(n, v));
-        if a * (w[0] - c.c[0]) + b * (w[1] - c.c[1]) < 0.0 {
-            a = -a;
-            b = -b;
-        }
-        normal_angles.push(b.atan2(a));
-    }
     let (span, hole) = arc_stats(&mut angles);
-    if span < 0.9 || hole > 0.35 * span {
+    if span < 0.8 || hole > 0.5 * span {
         return None;
     }
-    let (nspan, nhole) = arc_stats(&mut normal_angles);
-    if nspan < 0.6 * span || nhole > 0.3 * nspan {
-        return None;
-    }
-    Some(AxisPoint {
-        p: add(ps, add(scale(u, c.c[0]), scale(v, c.c[1]))),
-        d,
-        r: c.r,
-        support: n_in,
-    })
+    Some((
+        AxisPoint {
+            p: add(ps, add(scale(u, c.c[0]), scale(v, c.c[1]))),
+            d,
+            r: c.r,
+            support: n_in,
+        },
+        rms,
+    ))
 }
 
 /// The angular extent (radians) covered by a set of angles (2π minus the largest empty gap) and the

@@ -3,9 +3,9 @@
 //! it enters.
 //!
 //! Stages (see `docs/algorithms/cables.md`):
-//! 1. voxel downsampling and per-point normals ([`prep`]);
-//! 2. a maximum inscribed circle per seed: local tube direction from the normals, the circle tangent
-//!    at the seed fitted to its cross-section ([`fit`]); planes, edges, blobs, thin rungs and wide
+//! 1. voxel downsampling, density measures ([`prep`]);
+//! 2. a maximum inscribed circle per seed: local direction by PCA, the circle through the seed
+//!    fitted to its cross-section by sampled hypotheses and a robust geometric fit ([`fit`]); planes, edges, blobs, thin rungs and wide
 //!    drums give nothing, which is how ladder steps, brackets, boxes and mist are dropped by shape;
 //! 3. the L1-medial skeleton of those medial points, direction-aware ([`l1`]);
 //! 4. branches traced by position/direction/radius continuity and bridged across gaps ([`trace`]);
@@ -14,6 +14,7 @@
 //!    dropped; ends are extended to the walls ([`walls`]).
 
 pub mod fit;
+pub mod fit_dense;
 pub mod geom;
 pub mod l1;
 pub mod prep;
@@ -49,7 +50,7 @@ pub struct CableOptions {
     /// Smallest and largest plausible cable radius (metres).
     pub min_radius: f64,
     pub max_radius: f64,
-    /// Voxel size of the working cloud; `None`: max(spacing, min_radius / 2).
+    /// Voxel size of the working cloud; `None`: min_radius / 3.
     pub voxel: Option<f64>,
     /// Largest stretch of missing data bridged along a cable (metres).
     pub max_gap: f64,
@@ -184,44 +185,106 @@ pub fn extract_cables_report(
     if raw.len() < 30 {
         return Ok(empty_report(None, raw.len()));
     }
-    // 1. Density, voxel downsampling, normals.
+    // 1. Density and voxel downsampling.
     let spacing = if ctx.spacing.is_finite() && ctx.spacing > 0.0 {
         ctx.spacing
     } else {
         let idx = SpatialIndex::new(&raw);
         prep::measure_spacing(&raw, &idx)
     };
-    let voxel = opts
-        .voxel
-        .unwrap_or_else(|| spacing.max(0.5 * opts.min_radius).max(1e-4));
-    let pts = prep::voxel_centroids(&raw, voxel);
+    // Density probe on a fine working cloud: dense scans (about two dozen points within 5 cm) have
+    // reliable normals and use the normal-based fits; sparse ones the normal-free fits.
+    let fine_voxel = opts.voxel.unwrap_or(opts.min_radius / 3.0);
+    let fine = prep::voxel_centroids(&raw, fine_voxel);
+    if fine.len() < 30 {
+        return Ok(empty_report(None, fine.len()));
+    }
+    let fine_index = SpatialIndex::new(&fine);
+    let d24 = prep::kth_neighbour_distance(&fine, &fine_index, 24);
+    let dense = d24 <= 0.05;
+    let (voxel, pts, index) = if dense {
+        let v = opts
+            .voxel
+            .unwrap_or_else(|| spacing.max(0.5 * opts.min_radius).max(1e-4));
+        let p = prep::voxel_centroids(&raw, v);
+        let i = SpatialIndex::new(&p);
+        (v, p, i)
+    } else {
+        (fine_voxel, fine, fine_index)
+    };
     if pts.len() < 30 {
         return Ok(empty_report(None, pts.len()));
     }
     mark("voxel");
-    let index = SpatialIndex::new(&pts);
-    let nrm = prep::normals(&pts, &index, 10);
-    mark("normals");
-    let mut thick: Vec<f64> = nrm.iter().map(|n| n.1).filter(|t| t.is_finite()).collect();
-    let med_thick = if thick.is_empty() {
-        voxel
+    let (medial, eps, seed_grid, rho): (Vec<fit::AxisPoint>, f64, f64, f64) = if dense {
+        let nrm = prep::normals(&pts, &index, 10);
+        let mut thick: Vec<f64> = nrm.iter().map(|n| n.1).filter(|t| t.is_finite()).collect();
+        let med_thick = if thick.is_empty() {
+            voxel
+        } else {
+            let m = thick.len() / 2;
+            thick.select_nth_unstable_by(m, f64::total_cmp);
+            thick[m]
+        };
+        let eps = med_thick.max(0.3 * voxel).max(0.0015);
+        let seed_grid = (3.0 * voxel).max(0.02);
+        let rho = (4.0 * voxel).max(0.025).max(1.2 * opts.min_radius);
+        let seeds = prep::voxel_representatives(&pts, seed_grid);
+        let dp = fit_dense::DenseParams {
+            rho,
+            r_min: opts.min_radius,
+            r_max: opts.max_radius,
+            eps,
+        };
+        (
+            fit_dense::axis_points(&pts, &nrm, &index, &seeds, &dp),
+            eps,
+            seed_grid,
+            rho,
+        )
     } else {
-        let m = thick.len() / 2;
-        thick.select_nth_unstable_by(m, f64::total_cmp);
-        thick[m]
+        // Neighbourhood radius from density: long enough along a cable for its direction and to
+        // hold about two dozen points, within physical bounds.
+        let rho = (1.2 * d24).clamp((2.0 * opts.min_radius).max(0.1), (2.5 * opts.max_radius).max(0.2));
+        let seed_grid = (1.5 * voxel).max(0.5 * spacing.min(0.03));
+        let seeds: Vec<usize> = if pts.len() <= 12_000 {
+            (0..pts.len()).collect()
+        } else {
+            prep::voxel_representatives(&pts, seed_grid)
+        };
+        let mut fp = fit::FitParams {
+            rho,
+            r_min: opts.min_radius,
+            r_max: opts.max_radius,
+            eps: 0.008,
+            max_neighbours: 40,
+            hypotheses: 32,
+        };
+        // Noise from a pilot run.
+        let pilot: Vec<usize> = seeds
+            .iter()
+            .step_by((seeds.len() / 300).max(1))
+            .copied()
+            .collect();
+        let mut pilot_rms: Vec<f64> = fit::axis_points(&pts, &index, &pilot, &fp)
+            .into_iter()
+            .map(|(_, r)| r)
+            .collect();
+        let sigma = if pilot_rms.len() >= 5 {
+            let m = pilot_rms.len() / 2;
+            pilot_rms.select_nth_unstable_by(m, f64::total_cmp);
+            pilot_rms[m]
+        } else {
+            0.003
+        };
+        let eps = (2.5 * sigma).clamp(0.003, 0.012);
+        fp.eps = eps;
+        let medial = fit::axis_points(&pts, &index, &seeds, &fp)
+            .into_iter()
+            .map(|(a, _)| a)
+            .collect();
+        (medial, eps, seed_grid, rho)
     };
-    let eps = med_thick.max(0.3 * voxel).max(0.0015);
-    let seed_grid = (3.0 * voxel).max(0.02);
-    let rho = (4.0 * voxel).max(0.025).max(1.2 * opts.min_radius);
-    // 2. Medial points (maximum inscribed circles).
-    let seeds = prep::voxel_representatives(&pts, seed_grid);
-    let fp = fit::FitParams {
-        rho,
-        r_min: opts.min_radius,
-        r_max: opts.max_radius,
-        eps,
-    };
-    let medial = fit::axis_points(&pts, &nrm, &index, &seeds, &fp);
     mark("medial");
     let mut rs: Vec<f64> = medial.iter().map(|m| m.r).collect();
     let r_low = if rs.is_empty() {
@@ -231,7 +294,22 @@ pub fn extract_cables_report(
         rs.select_nth_unstable_by(k, f64::total_cmp);
         rs[k]
     };
-    let h = (1.2 * r_low).clamp(0.025, 0.06).max(3.0 * voxel);
+    let q: Vec<V3> = medial.iter().map(|m| m.p).collect();
+    let nn_m = if q.len() >= 2 {
+        let qi = SpatialIndex::new(&q);
+        prep::measure_spacing(&q, &qi)
+    } else {
+        0.0
+    };
+    let h = if dense {
+        (1.2 * r_low).clamp(0.025, 0.06).max(3.0 * voxel)
+    } else {
+        (1.2 * r_low)
+            .max(2.5 * nn_m)
+            .max(0.5 * d24)
+            .clamp(0.025, 0.08)
+            .max(3.0 * voxel)
+    };
     let params = DerivedParams {
         spacing,
         voxel,
@@ -247,7 +325,6 @@ pub fn extract_cables_report(
         });
     }
     // 3. L1-medial skeleton of the medial points.
-    let q: Vec<V3> = medial.iter().map(|m| m.p).collect();
     let qd: Vec<V3> = medial.iter().map(|m| m.d).collect();
     let x0: Vec<V3> = prep::voxel_representatives(&q, 0.5 * h)
         .into_iter()
@@ -297,6 +374,7 @@ pub fn extract_cables_report(
         h,
         max_gap: opts.max_gap + 2.0 * h,
         sigma_start: 0.7,
+        eps,
     };
     let branches = trace::trace(&sk.points, &sk.dirs, &sk.sigma, &sk_r, &tp);
     let joined = trace::join(&branches, &tp);
@@ -326,6 +404,24 @@ pub fn extract_cables_report(
                 && c.radius <= opts.max_radius
         })
         .collect();
+    // A cable is hollow: its maximal inscribed spheres are empty, while a chance chain through
+    // scattered points (mist, dust, pure noise) has as many points inside as on its surface.
+    keep.retain(|c| {
+        let len = polyline_length(&c.pts).max(1e-9);
+        let mut inside = 0usize;
+        for k in 0..c.pts.len() {
+            let a = c.pts[k.saturating_sub(1)];
+            let b = c.pts[(k + 1).min(c.pts.len() - 1)];
+            let Some(t) = unit(sub(b, a)) else { continue };
+            let half = 0.25 * dist(a, b);
+            inside += index
+                .within(&c.pts[k], 0.6 * c.radius)
+                .into_iter()
+                .filter(|&i| dot(sub(pts[i], c.pts[k]), t).abs() <= half)
+                .count();
+        }
+        (c.support as f64) / len >= 10.0 && 4 * inside <= c.support
+    });
     drop_ladders(&mut keep, height);
     let z_range = if ctx.ceiling_z > ctx.floor_z {
         [ctx.floor_z, ctx.ceiling_z]

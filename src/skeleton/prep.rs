@@ -87,6 +87,24 @@ pub fn measure_spacing(points: &[V3], index: &SpatialIndex) -> f64 {
     d[m]
 }
 
+/// Median distance to the `k`-th nearest neighbour over a deterministic subsample (≤ 2000 points).
+pub fn kth_neighbour_distance(points: &[V3], index: &SpatialIndex, k: usize) -> f64 {
+    if points.len() <= k {
+        return 0.0;
+    }
+    let step = (points.len() / 2000).max(1);
+    let mut d: Vec<f64> = (0..points.len())
+        .step_by(step)
+        .filter_map(|i| index.nearest(&points[i], k + 1).last().map(|n| n.1))
+        .collect();
+    if d.is_empty() {
+        return 0.0;
+    }
+    let m = d.len() / 2;
+    d.select_nth_unstable_by(m, f64::total_cmp);
+    d[m]
+}
+
 /// Per-point unit normal (unoriented) and local thickness (RMS distance of the neighbours to their
 /// best-fit plane) from the `k` nearest neighbours.
 pub fn normals(points: &[V3], index: &SpatialIndex, k: usize) -> Vec<(V3, f64)> {

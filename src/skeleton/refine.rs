@@ -182,15 +182,26 @@ pub fn refine(raw: &[RawCable], pts: &[V3], index: &SpatialIndex, rp: &RefinePar
 
 fn refine_one(w: &Work, per_v: &[Vec<usize>], pts: &[V3], rp: &RefineParams) -> (Work, f64, usize) {
     let n = w.pts.len();
-    let half_w = (0.6 * w.radius).max(0.02);
-    let m = ((half_w / rp.step).ceil() as usize).max(1);
+    let half_min = (0.6 * w.radius).max(0.02);
     let support: usize = per_v.iter().map(|v| v.len()).sum();
-    // Cross-sections.
+    // Cross-sections: a slab around each vertex, widened on sparse scans until it holds enough
+    // points (up to ±15 cm).
     let sections: Vec<(V3, V3, V3, Vec<[f64; 2]>)> = (0..n)
         .map(|k| {
             let t = tangent(&w.pts, k);
             let (u, v) = basis(t);
             let o = w.pts[k];
+            let mut m = ((half_min / rp.step).ceil() as usize).max(1);
+            let count = |m: usize| -> usize {
+                per_v[k.saturating_sub(m)..(k + m + 1).min(n)]
+                    .iter()
+                    .map(|l| l.len())
+                    .sum()
+            };
+            while count(m) < 14 && (m as f64) * rp.step < 0.15 {
+                m += 1;
+            }
+            let half_w = m as f64 * rp.step;
             let mut q = Vec::new();
             for list in &per_v[k.saturating_sub(m)..(k + m + 1).min(n)] {
                 for &i in list {

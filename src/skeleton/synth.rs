@@ -368,6 +368,13 @@ pub fn synth_interior(opts: &SynthOptions) -> SynthScene {
             centerline: p.pts.clone(),
             gaps: gaps[i].clone(),
             arms: [0, 0],
+            support: if i < 2 { "rack".into() } else { "hanging".into() },
+            touching: match i {
+                0 => vec![1, 2],
+                1 => vec![0, 2],
+                2 => vec![0, 1],
+                _ => vec![],
+            },
         })
         .collect();
     let contour = vec![[0.0, 0.0], [3.0, 0.0], [3.0, 2.0], [0.0, 2.0]];

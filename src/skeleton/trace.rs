@@ -17,6 +17,8 @@ pub struct TraceParams {
     pub max_gap: f64,
     /// Smallest σ to start a branch at.
     pub sigma_start: f64,
+    /// Noise band of the medial points' fits.
+    pub eps: f64,
 }
 
 /// One traced branch.
@@ -60,7 +62,7 @@ pub fn trace(x: &[V3], dirs: &[V3], sigma: &[f64], radius: &[f64], tp: &TracePar
             continue;
         }
         used[s] = true;
-        let fwd = walk(x, dirs, radius, &index, &mut used, s, dirs[s], step_max);
+        let fwd = walk(x, dirs, radius, &index, &mut used, s, dirs[s], step_max, tp.eps);
         let bwd = walk(
             x,
             dirs,
@@ -70,6 +72,7 @@ pub fn trace(x: &[V3], dirs: &[V3], sigma: &[f64], radius: &[f64], tp: &TracePar
             s,
             scale(dirs[s], -1.0),
             step_max,
+            tp.eps,
         );
         let mut idx: Vec<usize> = bwd.into_iter().rev().collect();
         idx.push(s);
@@ -97,14 +100,15 @@ fn walk(
     start: usize,
     t0: V3,
     step_max: f64,
+    eps: f64,
 ) -> Vec<usize> {
     let mut out = Vec::new();
     let mut cur = x[start];
     let mut t = t0;
     let mut r = radius[start];
-    let cos_max = (35f64).to_radians().cos();
+    let cos_max = (40f64).to_radians().cos();
     loop {
-        let lat_tol = (0.5 * r).clamp(0.006, 0.025);
+        let lat_tol = (0.5 * r).max(2.0 * eps).clamp(0.006, 0.03);
         let cands = index.within(&cur, step_max);
         let mut best: Option<(f64, usize)> = None;
         for &j in &cands {
@@ -250,7 +254,7 @@ pub fn bridge_points(pa: V3, ta: V3, pb: V3, tb: V3, step: f64) -> Vec<V3> {
 /// Joins branches across gaps into cables.
 pub fn join(branches: &[Branch], tp: &TraceParams) -> Vec<RawCable> {
     let nb = branches.len();
-    let span = 0.1;
+    let span = (4.0 * tp.h).clamp(0.1, 0.25);
     let ends: Vec<[(V3, V3); 2]> = branches
         .iter()
         .map(|b| {
@@ -387,6 +391,7 @@ mod tests {
             h: 0.04,
             max_gap: 0.4,
             sigma_start: 0.8,
+            eps: 0.003,
         };
         let cables = join(&bs, &tp);
         assert_eq!(cables.len(), 2);
