@@ -2,7 +2,11 @@
 //!
 //! Exit codes: 0 success, 2 bad input or usage, 1 internal error.
 
+mod import;
+mod network;
 mod output;
+mod query;
+mod show;
 
 use clap::{Parser, Subcommand};
 pub use output::Output;
@@ -35,7 +39,16 @@ struct Cli {
 }
 
 #[derive(Debug, Subcommand)]
-enum Command {}
+enum Command {
+    /// Reconstruct, georeference and store scans in the asset database (GeoPackage).
+    Import(import::ImportArgs),
+    /// Find wells by location (R-tree), kind or id.
+    Query(query::QueryArgs),
+    /// Show one well with its cables, ports, links, runs and history.
+    Show(show::ShowArgs),
+    /// Links between wells and cable runs: link, unlink, trace, path, neighbours, runs, relink.
+    Network(network::NetworkArgs),
+}
 
 /// Parses the command line, runs the command and returns the process exit code.
 pub fn run() -> i32 {
@@ -48,7 +61,12 @@ pub fn run() -> i32 {
         }
     };
     let out = Output::new(&cli.global);
-    let result: anyhow::Result<()> = match cli.command {};
+    let result: anyhow::Result<()> = match cli.command {
+        Command::Import(a) => import::run(a, &out),
+        Command::Query(a) => query::run(a, &out),
+        Command::Show(a) => show::run(a, &out),
+        Command::Network(a) => network::run(a, &out),
+    };
     match result {
         Ok(()) => 0,
         Err(e) => out.fail(&e),

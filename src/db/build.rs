@@ -211,7 +211,7 @@ pub fn georeference(input: &WellInput) -> Result<WellRecord> {
             ch.contour.len()
         )));
     }
-    if !(ch.ceiling_z > ch.floor_z) {
+    if ch.ceiling_z.is_nan() || ch.floor_z.is_nan() || ch.ceiling_z <= ch.floor_z {
         return Err(bad(format!(
             "ceiling z {} is not above floor z {}",
             ch.ceiling_z, ch.floor_z
@@ -316,7 +316,7 @@ pub fn georeference(input: &WellInput) -> Result<WellRecord> {
                 continue;
             }
             let dn = (e.direction[0].powi(2) + e.direction[1].powi(2) + e.direction[2].powi(2)).sqrt();
-            if !(dn > 0.0) || !dn.is_finite() {
+            if dn.is_nan() || dn <= 0.0 || !dn.is_finite() {
                 continue;
             }
             ports.push(PortAsset {

@@ -334,10 +334,7 @@ pub fn register_functions(conn: &rusqlite::Connection) -> rusqlite::Result<()> {
     }
     conn.create_scalar_function("ST_IsEmpty", 1, flags, |ctx| {
         Ok(match ctx.get_raw(0) {
-            ValueRef::Blob(b) => match Header::parse(b) {
-                Some(h) => Some(h.empty as i64),
-                None => None,
-            },
+            ValueRef::Blob(b) => Header::parse(b).map(|h| h.empty as i64),
             _ => None,
         })
     })?;

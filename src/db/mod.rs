@@ -148,6 +148,11 @@ fn now_date() -> String {
         .duration_since(std::time::UNIX_EPOCH)
         .map(|d| d.as_secs())
         .unwrap_or(0);
+    date_from_unix(secs)
+}
+
+/// `YYYY-MM-DD` (UTC) of a Unix time in seconds.
+pub fn date_from_unix(secs: u64) -> String {
     let days = (secs / 86_400) as i64;
     // civil-from-days (Howard Hinnant)
     let z = days + 719_468;
@@ -364,6 +369,19 @@ impl Database {
         Ok(Some(v))
     }
 
+    /// Opens an existing database (for read and network commands): a missing file is an error
+    /// instead of a new empty database.
+    pub fn open_existing(path: impl AsRef<Path>) -> Result<Database> {
+        let p = path.as_ref();
+        if !p.exists() {
+            return Err(Error::Database {
+                path: p.to_path_buf(),
+                msg: "no such database (create one with `wellbim import ... --db FILE`)".into(),
+            });
+        }
+        Database::open(p)
+    }
+
     pub fn path(&self) -> &Path {
         &self.path
     }
@@ -436,12 +454,12 @@ impl Database {
             .map_err(self.sql())
     }
 
-    /// The fingerprint of an import input: source content, georeference, attributes, date.
+    /// The fingerprint of an import input: source content, georeference, attributes, CRS. The
+    /// survey date is not part of it: re-importing the same file another day is a no-op.
     pub fn input_fingerprint(
         source_sha256: &str,
         georef: &Georef,
         attrs: &BTreeMap<String, String>,
-        surveyed: &str,
         epsg: u32,
     ) -> String {
         use sha2::{Digest, Sha256};
@@ -453,7 +471,6 @@ impl Database {
                 .as_bytes(),
         );
         h.update(serde_json::to_string(attrs).unwrap_or_default().as_bytes());
-        h.update(surveyed.as_bytes());
         h.update(epsg.to_string().as_bytes());
         h.finalize().iter().map(|b| format!("{b:02x}")).collect()
     }
@@ -474,7 +491,6 @@ impl Database {
             &input.reconstruction.source.sha256,
             &input.georef,
             &input.attrs,
-            &input.surveyed,
             input.crs.epsg,
         );
         let path = self.path.clone();
@@ -579,7 +595,7 @@ impl Database {
             .bbox
             .map(|b| [b[0].min(b[2]), b[1].min(b[3]), b[0].max(b[2]), b[1].max(b[3])]);
         if let Some([e, n, r]) = q.near {
-            if !(r >= 0.0) {
+            if r.is_nan() || r < 0.0 {
                 return Err(Error::Invalid(format!("--radius must be ≥ 0, got {r}")));
             }
             let nb = [e - r, n - r, e + r, n + r];

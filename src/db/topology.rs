@@ -95,6 +95,9 @@ fn segment_hits_polygon(poly: &[[f64; 2]], a: [f64; 2], b: [f64; 2]) -> bool {
     (0..n).any(|i| segments_cross(a, b, poly[i], poly[(i + 1) % n]))
 }
 
+/// A well id, its footprint bbox [minx, maxx, miny, maxy] and its outline.
+type FootBox<'a> = (&'a String, [f64; 4], &'a Vec<[f64; 2]>);
+
 struct Candidate {
     p: usize,
     q: usize,
@@ -129,7 +132,7 @@ pub fn find_links(
     for &i in &usable {
         grid.entry(key(&ports[i].position)).or_default().push(i);
     }
-    let boxes: Vec<(&String, [f64; 4], &Vec<[f64; 2]>)> = footprints
+    let boxes: Vec<FootBox> = footprints
         .iter()
         .filter(|(_, f)| f.len() >= 3)
         .map(|(id, f)| {
