@@ -41,10 +41,15 @@ const MIGRATIONS: &[(u32, &str, &str)] = &[
         include_str!("../../schema/0001_geopackage.sql"),
     ),
     (2, "asset tables", include_str!("../../schema/0002_assets.sql")),
+    (
+        3,
+        "link indexes",
+        include_str!("../../schema/0003_link_indexes.sql"),
+    ),
 ];
 
 /// The schema version this build writes and understands.
-pub const SCHEMA_VERSION: u32 = 2;
+pub const SCHEMA_VERSION: u32 = 3;
 
 /// How long a writer waits for another process's transaction.
 pub const BUSY_TIMEOUT: Duration = Duration::from_secs(60);
@@ -581,6 +586,88 @@ impl Database {
             links: rel.auto_links + rel.user_links,
             runs: rel.runs,
         })
+    }
+
+    /// Imports many wells in a single transaction and relinks once at the end (bulk loading, e.g.
+    /// for benchmarks or migrations from another system). Unchanged inputs are skipped.
+    pub fn import_batch(&mut self, inputs: &[WellInput]) -> Result<Vec<ImportReport>> {
+        let path = self.path.clone();
+        let opts = self.link_options;
+        let e = |x: rusqlite::Error| Error::Database {
+            path: path.clone(),
+            msg: format!("SQLite: {x}"),
+        };
+        let tx = self
+            .conn
+            .transaction_with_behavior(TransactionBehavior::Immediate)
+            .map_err(e)?;
+        let mut out = Vec::with_capacity(inputs.len());
+        for input in inputs {
+            let record = build::georeference(input)?;
+            let srs = ensure_crs(&tx, &path, &input.crs)?;
+            let fp = Self::input_fingerprint(
+                &input.reconstruction.source.sha256,
+                &input.georef,
+                &input.attrs,
+                input.crs.epsg,
+            );
+            let old: Option<String> = tx
+                .query_row(
+                    "SELECT input_fingerprint FROM wells WHERE well_id = ?1",
+                    params![input.id],
+                    |r| r.get(0),
+                )
+                .optional()
+                .map_err(e)?;
+            let action = match old {
+                Some(f) if f == fp => ImportAction::Unchanged,
+                Some(_) => {
+                    delete_well(&tx, &input.id).map_err(e)?;
+                    ImportAction::Replaced
+                }
+                None => ImportAction::Inserted,
+            };
+            if action != ImportAction::Unchanged {
+                write_record(&tx, &record, input, srs, &fp).map_err(e)?;
+                tx.execute(
+                    "INSERT INTO imports (well_id, action, source_file, source_sha256, user_name, host, tool_version, imported, stage_timings, georef, previous)
+                     VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, strftime('%Y-%m-%dT%H:%M:%fZ','now'), ?8, ?9, NULL)",
+                    params![
+                        input.id,
+                        if action == ImportAction::Replaced { "replaced" } else { "inserted" },
+                        input.source_file,
+                        input.reconstruction.source.sha256,
+                        std::env::var("USER").unwrap_or_else(|_| "unknown".into()),
+                        hostname(),
+                        env!("CARGO_PKG_VERSION"),
+                        json(&input.reconstruction.stages),
+                        json(&input.georef),
+                    ],
+                )
+                .map_err(e)?;
+            }
+            out.push(ImportReport {
+                id: input.id.clone(),
+                action,
+                cables: record.cables.len(),
+                ports: record.ports.len(),
+                links: 0,
+                runs: 0,
+            });
+        }
+        tx.execute(
+            "DELETE FROM links WHERE port_a NOT IN (SELECT port_id FROM ports) OR port_b NOT IN (SELECT port_id FROM ports)",
+            [],
+        )
+        .map_err(e)?;
+        let rel = relink_conn(&tx, &path, &opts)?;
+        update_extents(&tx).map_err(e)?;
+        tx.commit().map_err(e)?;
+        for r in &mut out {
+            r.links = rel.auto_links + rel.user_links;
+            r.runs = rel.runs;
+        }
+        Ok(out)
     }
 
     /// The assets of the selected wells with their cables, ports, the links between selected ports
@@ -1229,6 +1316,96 @@ fn load_cables(c: &Connection, well_filter: Option<&HashSet<String>>) -> rusqlit
     Ok(out)
 }
 
+/// Cables, ports, links (both ends selected) and runs (through any selected cable) of `wells`,
+/// by indexed per-well lookups.
+#[allow(clippy::type_complexity)]
+fn selected_topology(
+    c: &Connection,
+    wells: &[WellAsset],
+) -> rusqlite::Result<(Vec<CableAsset>, Vec<PortAsset>, Vec<LinkAsset>, Vec<CableRun>)> {
+    let mut cables = Vec::new();
+    let mut ports = Vec::new();
+    let mut links: BTreeMap<String, LinkAsset> = BTreeMap::new();
+    let ids: HashSet<&str> = wells.iter().map(|w| w.id.as_str()).collect();
+    {
+        let mut cst = c.prepare_cached(
+            "SELECT cable_id, well_id, radius, length, geom, run_id FROM cables WHERE well_id = ?1 ORDER BY cable_id",
+        )?;
+        let mut pst = c.prepare_cached(
+            "SELECT port_id, well_id, cable_id, geom, dir_e, dir_n, dir_h, radius FROM ports WHERE well_id = ?1 ORDER BY port_id",
+        )?;
+        let mut lst = c.prepare_cached(
+            "SELECT link_id, port_a, port_b, confidence, origin, well_a, well_b FROM links
+             WHERE state = 'active' AND (well_a = ?1 OR well_b = ?1)",
+        )?;
+        for w in wells {
+            let mut rows = cst.query(params![w.id])?;
+            while let Some(r) = rows.next()? {
+                let g: Vec<u8> = r.get(4)?;
+                cables.push(CableAsset {
+                    id: r.get(0)?,
+                    well_id: r.get(1)?,
+                    radius: r.get(2)?,
+                    length: r.get(3)?,
+                    centerline: match Geometry::from_gpkg(&g) {
+                        Ok(Geometry::LineString(l)) => l,
+                        _ => Vec::new(),
+                    },
+                    run_id: r.get(5)?,
+                });
+            }
+            let mut rows = pst.query(params![w.id])?;
+            while let Some(r) = rows.next()? {
+                let g: Vec<u8> = r.get(3)?;
+                if let Ok(Geometry::Point(position)) = Geometry::from_gpkg(&g) {
+                    ports.push(PortAsset {
+                        id: r.get(0)?,
+                        well_id: r.get(1)?,
+                        cable_id: r.get(2)?,
+                        position,
+                        direction: [r.get(4)?, r.get(5)?, r.get(6)?],
+                        radius: r.get(7)?,
+                    });
+                }
+            }
+            let mut rows = lst.query(params![w.id])?;
+            while let Some(r) = rows.next()? {
+                let wa: String = r.get(5)?;
+                let wb: String = r.get(6)?;
+                if ids.contains(wa.as_str()) && ids.contains(wb.as_str()) {
+                    let l = LinkAsset {
+                        id: r.get(0)?,
+                        port_a: r.get(1)?,
+                        port_b: r.get(2)?,
+                        confidence: r.get(3)?,
+                        origin: r.get(4)?,
+                    };
+                    links.insert(l.id.clone(), l);
+                }
+            }
+        }
+    }
+    let run_ids: std::collections::BTreeSet<String> =
+        cables.iter().filter_map(|c| c.run_id.clone()).collect();
+    let mut runs = Vec::new();
+    let mut mst =
+        c.prepare_cached("SELECT cable_id, well_id FROM cable_run_members WHERE run_id = ?1 ORDER BY seq")?;
+    for id in run_ids {
+        let mut run = CableRun {
+            id: id.clone(),
+            cables: Vec::new(),
+            wells: Vec::new(),
+        };
+        let mut rows = mst.query(params![id])?;
+        while let Some(r) = rows.next()? {
+            run.cables.push(r.get(0)?);
+            run.wells.push(r.get(1)?);
+        }
+        runs.push(run);
+    }
+    Ok((cables, ports, links.into_values().collect(), runs))
+}
+
 fn load_footprints(c: &Connection) -> rusqlite::Result<BTreeMap<String, Vec<[f64; 2]>>> {
     let mut st = c.prepare_cached("SELECT well_id, geom FROM wells")?;
     let rows = st.query_map([], |r| Ok((r.get::<_, String>(0)?, r.get::<_, Vec<u8>>(1)?)))?;
@@ -1449,22 +1626,20 @@ fn load_assets_conn(c: &Connection, path: &Path, sel: &Selection) -> Result<Asse
             });
         }
     }
-    let well_set: HashSet<String> = wells.iter().map(|w| w.id.clone()).collect();
-    let cables = load_cables(c, Some(&well_set)).map_err(e)?;
-    let ports = load_ports(c, Some(&well_set)).map_err(e)?;
-    let port_set: HashSet<&str> = ports.iter().map(|p| p.id.as_str()).collect();
-    let links: Vec<LinkAsset> = load_links(c, "active")
-        .map_err(e)?
-        .into_iter()
-        .map(|(l, _, _)| l)
-        .filter(|l| port_set.contains(l.port_a.as_str()) && port_set.contains(l.port_b.as_str()))
-        .collect();
-    let cable_set: HashSet<&str> = cables.iter().map(|c| c.id.as_str()).collect();
-    let runs: Vec<CableRun> = network::load_runs(c)
-        .map_err(e)?
-        .into_iter()
-        .filter(|r| r.cables.iter().any(|c| cable_set.contains(c.as_str())))
-        .collect();
+    let everything = sel.ids.is_empty() && sel.bbox.is_none();
+    let (cables, ports, links, runs) = if everything {
+        let cables = load_cables(c, None).map_err(e)?;
+        let ports = load_ports(c, None).map_err(e)?;
+        let links: Vec<LinkAsset> = load_links(c, "active")
+            .map_err(e)?
+            .into_iter()
+            .map(|(l, _, _)| l)
+            .collect();
+        let runs = network::load_runs(c).map_err(e)?;
+        (cables, ports, links, runs)
+    } else {
+        selected_topology(c, &wells).map_err(e)?
+    };
     Ok(AssetSet {
         crs,
         wells,

@@ -146,6 +146,15 @@ pub fn find_links(
             (id, b, f)
         })
         .collect();
+    // Grid over the footprint boxes (same cell size) for the "passes through a third well" test.
+    let mut box_grid: HashMap<(i64, i64), Vec<usize>> = HashMap::new();
+    for (k, (_, b, _)) in boxes.iter().enumerate() {
+        for gx in (b[0] / cell).floor() as i64..=(b[1] / cell).floor() as i64 {
+            for gy in (b[2] / cell).floor() as i64..=(b[3] / cell).floor() as i64 {
+                box_grid.entry((gx, gy)).or_default().push(k);
+            }
+        }
+    }
     let cos_max = opts.max_angle_deg.to_radians().cos();
     let mut cands: Vec<Candidate> = Vec::new();
     for &i in &usable {
@@ -198,7 +207,18 @@ pub fn find_links(
                     let a = [p.position[0], p.position[1]];
                     let b = [q.position[0], q.position[1]];
                     let sb = [a[0].min(b[0]), a[0].max(b[0]), a[1].min(b[1]), a[1].max(b[1])];
-                    let blocked = boxes.iter().any(|(id, bb, poly)| {
+                    let mut near_boxes: Vec<usize> = Vec::new();
+                    for gx in (sb[0] / cell).floor() as i64..=(sb[1] / cell).floor() as i64 {
+                        for gy in (sb[2] / cell).floor() as i64..=(sb[3] / cell).floor() as i64 {
+                            if let Some(v) = box_grid.get(&(gx, gy)) {
+                                near_boxes.extend(v);
+                            }
+                        }
+                    }
+                    near_boxes.sort_unstable();
+                    near_boxes.dedup();
+                    let blocked = near_boxes.iter().any(|&k| {
+                        let (id, bb, poly) = &boxes[k];
                         **id != p.well_id
                             && **id != q.well_id
                             && bb[0] <= sb[1]
