@@ -6,6 +6,11 @@ mod demo;
 mod info;
 mod output;
 mod sample;
+mod import;
+mod network;
+mod output;
+mod query;
+mod show;
 
 use clap::{Parser, Subcommand};
 pub use output::Output;
@@ -45,6 +50,14 @@ enum Command {
     Info(info::Args),
     /// Generate realistic synthetic scans of cable wells with exact ground truth.
     Sample(sample::SampleArgs),
+    /// Reconstruct, georeference and store scans in the asset database (GeoPackage).
+    Import(import::ImportArgs),
+    /// Find wells by location (R-tree), kind or id.
+    Query(query::QueryArgs),
+    /// Show one well with its cables, ports, links, runs and history.
+    Show(show::ShowArgs),
+    /// Links between wells and cable runs: link, unlink, trace, path, neighbours, runs, relink.
+    Network(network::NetworkArgs),
 }
 
 /// Parses the command line, runs the command and returns the process exit code.
@@ -62,6 +75,10 @@ pub fn run() -> i32 {
         Command::Demo(a) => demo::run(a, &out),
         Command::Info(a) => info::run(a, &out),
         Command::Sample(a) => sample::run(a, &out),
+        Command::Import(a) => import::run(a, &out),
+        Command::Query(a) => query::run(a, &out),
+        Command::Show(a) => show::run(a, &out),
+        Command::Network(a) => network::run(a, &out),
     };
     match result {
         Ok(()) => 0,
