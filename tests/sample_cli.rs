@@ -114,3 +114,44 @@ fn sample_bad_arguments_exit_2() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("not-a-dir"), "{err}");
 }
+
+#[test]
+fn sample_las_and_e57_read_back_in_the_same_frame() {
+    let dir = tempfile::tempdir().unwrap();
+    for fmt in ["las", "e57"] {
+        let st = bin()
+            .args(["sample", "--kind", "corner", "--seed", "2", "--points", "8000"])
+            .args(["--stations", "2", "-q", "--format", fmt, "-o"])
+            .arg(dir.path())
+            .status()
+            .unwrap();
+        assert!(st.success(), "{fmt}");
+    }
+    let truth: Truth =
+        serde_json::from_slice(&std::fs::read(dir.path().join("corner-s2.truth.json")).unwrap()).unwrap();
+    let ply_dir = tempfile::tempdir().unwrap();
+    assert!(bin()
+        .args(["sample", "--kind", "corner", "--seed", "2", "--points", "8000"])
+        .args(["--stations", "2", "-q", "-o"])
+        .arg(ply_dir.path())
+        .status()
+        .unwrap()
+        .success());
+    let ply = read(&ply_dir.path().join("corner-s2.ply"), &ReadOptions::default()).unwrap();
+    for fmt in ["las", "e57"] {
+        let scan = read(
+            &dir.path().join(format!("corner-s2.{fmt}")),
+            &ReadOptions::default(),
+        )
+        .unwrap();
+        assert_eq!(scan.cloud.len(), truth.points, "{fmt}");
+        // Same points in the same frame (E57 scans are stored per station with a pose).
+        let mut worst: f64 = 0.0;
+        for (a, b) in scan.cloud.positions.iter().zip(&ply.cloud.positions) {
+            for k in 0..3 {
+                worst = worst.max((a[k] - b[k]).abs());
+            }
+        }
+        assert!(worst < 2e-4, "{fmt}: {worst}");
+    }
+}

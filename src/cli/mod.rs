@@ -3,13 +3,12 @@
 //! Exit codes: 0 success, 2 bad input or usage, 1 internal error.
 
 mod demo;
-mod info;
-mod output;
-mod sample;
 mod import;
+mod info;
 mod network;
 mod output;
 mod query;
+mod sample;
 mod show;
 
 use clap::{Parser, Subcommand};

@@ -16,10 +16,10 @@ const DEFECTS: [&str; 8] = [
 #[command(after_help = "Examples:\n  \
     wellbim sample --kind tee --seed 3 -o samples/\n  \
     wellbim sample --all --seed 1 -o samples/                  # one scan per kind\n  \
-    wellbim sample --kind corner,cross --points 500000 --stations 2 -o big/\n  \
+    wellbim sample --kind corner,cross --points 500000 --stations 2 --format laz -o big/\n  \
     wellbim sample --kind straight --seed 5 --noise 0.001 --clean -o clean/ --json\n  \
     wellbim sample --kind cross --without mist,dust,edges -o out/\n\n\
-    Writes DIR/NAME.ply (or .las/.e57) and DIR/NAME.truth.json, NAME = KIND-sSEED.\n\
+    Writes DIR/NAME.ply (or .las/.laz/.e57) and DIR/NAME.truth.json, NAME = KIND-sSEED.\n\
     The model and the truth format are described in docs/samples.md.")]
 pub struct SampleArgs {
     /// Well kind(s): straight, corner, tee, cross (comma-separated or repeated).
@@ -40,7 +40,8 @@ pub struct SampleArgs {
     /// Number of scanner stations (1 or 2); chosen by the seed when omitted.
     #[arg(long)]
     stations: Option<usize>,
-    /// Output point-cloud format: ply, las or e57.
+    /// Output point-cloud format: ply, las, laz or e57 (e57: one scan per station with its pose;
+    /// labels are in ply and las/laz only).
     #[arg(long, default_value = "ply")]
     format: String,
     /// Switch off every defect (mist, dust, gaps, clutter, ladder, brackets, edges, grazing).

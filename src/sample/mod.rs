@@ -359,6 +359,7 @@ pub fn generate(opts: &SampleOptions) -> Result<Sample> {
             .map(|(s, &n)| TruthStation {
                 position: fr.p(s.pos),
                 points: n,
+                heading_deg: (s.heading.to_degrees() + yaw_deg).rem_euclid(360.0),
             })
             .collect(),
         yaw_deg,
@@ -386,10 +387,13 @@ pub fn write_sample(dir: &Path, sample: &Sample, format: Format) -> Result<Vec<P
     let scan_path = dir.join(format!("{name}.{}", format.name()));
     match format {
         Format::Ply => crate::io::write_ply(&scan_path, &sample.cloud)?,
+        Format::Las | Format::Laz => {
+            crate::io::write_las(&scan_path, &sample.cloud, &crate::io::LasWriteOptions::default())?
+        }
+        Format::E57 => crate::io::write_e57(&scan_path, &e57_scans(sample))?,
         other => {
             return Err(Error::Invalid(format!(
-                "wellbim sample writes ply (las and e57 come with their writers); `{}` is not \
-                 available",
+                "wellbim sample writes ply, las, laz or e57, not `{}`",
                 other.name()
             )))
         }
@@ -402,4 +406,35 @@ pub fn write_sample(dir: &Path, sample: &Sample, format: Format) -> Result<Vec<P
         w.write_all(b"\n").map_err(io_err(&truth_path))
     })?;
     Ok(vec![scan_path, truth_path])
+}
+
+/// The sample as E57 scans: each station's points in its own scanner frame (origin at the head,
+/// x along its zero azimuth), with the pose that maps them into the sample frame.
+fn e57_scans(sample: &Sample) -> Vec<(PointCloud, Option<crate::io::Pose>)> {
+    let ids = sample.cloud.scan_id.as_deref();
+    sample
+        .truth
+        .stations
+        .iter()
+        .enumerate()
+        .map(|(k, st)| {
+            let idx: Vec<usize> = (0..sample.cloud.len())
+                .filter(|&i| ids.is_none_or(|v| v[i] as usize == k))
+                .collect();
+            let mut c = sample.cloud.select(&idx);
+            let th = st.heading_deg.to_radians();
+            let (sn, cs) = th.sin_cos();
+            let t = st.position;
+            for p in &mut c.positions {
+                let q = [p[0] - t[0], p[1] - t[1], p[2] - t[2]];
+                *p = [cs * q[0] + sn * q[1], -sn * q[0] + cs * q[1], q[2]];
+            }
+            c.scan_id = None;
+            let pose = crate::io::Pose {
+                rotation: [(0.5 * th).cos(), 0.0, 0.0, (0.5 * th).sin()],
+                translation: t,
+            };
+            (c, Some(pose))
+        })
+        .collect()
 }

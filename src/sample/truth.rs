@@ -60,6 +60,9 @@ pub struct TruthArm {
 pub struct TruthStation {
     pub position: [f64; 3],
     pub points: usize,
+    /// Direction of the scanner's zero azimuth in the output frame (degrees from +x, CCW).
+    #[serde(default)]
+    pub heading_deg: f64,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
