@@ -3,8 +3,10 @@
 //! Exit codes: 0 success, 2 bad input or usage, 1 internal error.
 
 mod demo;
+mod eval;
 mod info;
 mod output;
+mod reconstruct;
 mod sample;
 
 use clap::{Parser, Subcommand};
@@ -45,6 +47,10 @@ enum Command {
     Info(info::Args),
     /// Generate realistic synthetic scans of cable wells with exact ground truth.
     Sample(sample::SampleArgs),
+    /// Reconstruct the chamber (floor contour, height, neck, kind) and cables from a scan.
+    Reconstruct(reconstruct::Args),
+    /// Reconstruct every scan with ground truth in a directory and print the accuracy table.
+    Eval(eval::Args),
 }
 
 /// Parses the command line, runs the command and returns the process exit code.
@@ -62,6 +68,8 @@ pub fn run() -> i32 {
         Command::Demo(a) => demo::run(a, &out),
         Command::Info(a) => info::run(a, &out),
         Command::Sample(a) => sample::run(a, &out),
+        Command::Reconstruct(a) => reconstruct::run(a, &out),
+        Command::Eval(a) => eval::run(a, &out),
     };
     match result {
         Ok(()) => 0,

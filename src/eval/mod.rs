@@ -4,6 +4,7 @@
 //! level, neck and kind.
 
 pub mod cables;
+pub mod dir;
 
 use crate::pipeline::types::Reconstruction;
 use crate::sample::truth::Truth;

@@ -1,3 +1,301 @@
-//! The reconstruction pipeline.
+//! The reconstruction pipeline: read → clean → segment → contour → cables, with stage timings.
+//!
+//! [`reconstruct`] runs every stage on a cloud in memory; [`reconstruct_file`] reads a scan first
+//! and fingerprints it (sha256). Coordinates of the result are in the input frame, metres.
 
+pub mod svg;
 pub mod types;
+
+use crate::cloud::PointCloud;
+use crate::contour::{self, ContourInput, ContourOptions};
+use crate::error::{Error, Result};
+use crate::filter::{
+    radius_outlier, statistical_outlier, voxel_downsample, Downsampled, RadiusOutlierOptions,
+    StatisticalOutlierOptions, VoxelOptions,
+};
+use crate::io;
+use crate::progress::Progress;
+use crate::segment::{segment, SegmentOptions, Segmentation};
+use crate::skeleton::{self, CableContext, CableOptions};
+use std::path::Path;
+use std::time::Instant;
+pub use types::*;
+
+/// Options of every stage; `Default` is what `wellbim reconstruct` uses.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReconstructOptions {
+    pub radius_outlier: RadiusOutlierOptions,
+    /// Statistical outlier removal after the radius filter; off by default.
+    pub statistical_outlier: Option<StatisticalOutlierOptions>,
+    pub voxel: VoxelOptions,
+    pub segment: SegmentOptions,
+    pub contour: ContourOptions,
+    pub cables: CableOptions,
+    /// Run the cables stage after the chamber (on the interior points).
+    pub run_cables: bool,
+}
+
+impl Default for ReconstructOptions {
+    fn default() -> Self {
+        ReconstructOptions {
+            radius_outlier: RadiusOutlierOptions::default(),
+            statistical_outlier: None,
+            voxel: VoxelOptions::default(),
+            segment: SegmentOptions::default(),
+            contour: ContourOptions::default(),
+            cables: CableOptions::default(),
+            run_cables: true,
+        }
+    }
+}
+
+impl ReconstructOptions {
+    /// The chamber stages only (issue 3): no cables.
+    pub fn chamber_only() -> Self {
+        ReconstructOptions {
+            run_cables: false,
+            ..Default::default()
+        }
+    }
+}
+
+/// Everything the pipeline computed, for callers that need more than the JSON result (the SVG plan,
+/// the cables stage, exports).
+#[derive(Debug)]
+pub struct Detailed {
+    pub reconstruction: Reconstruction,
+    /// The cloud after outlier removal (the labels in `segmentation` refer to it).
+    pub cleaned: PointCloud,
+    /// Its voxel downsampling.
+    pub down: Downsampled,
+    pub segmentation: Segmentation,
+}
+
+impl Detailed {
+    /// The interior points (cables, brackets, ladder, clutter), full resolution, all attributes.
+    pub fn interior(&self) -> PointCloud {
+        self.cleaned.select(&self.segmentation.interior_indices())
+    }
+
+    /// The shell points (floor, ceiling, walls, neck).
+    pub fn shell(&self) -> PointCloud {
+        self.cleaned.select(&self.segmentation.shell_indices())
+    }
+}
+
+fn record(stages: &mut Vec<StageTiming>, name: &str, t0: Instant, points_in: usize, points_out: usize) {
+    stages.push(StageTiming {
+        name: name.to_string(),
+        ms: t0.elapsed().as_secs_f64() * 1e3,
+        points_in,
+        points_out,
+    });
+}
+
+/// Runs the chamber reconstruction on a cloud.
+pub fn reconstruct(
+    cloud: &PointCloud,
+    source: Source,
+    opts: &ReconstructOptions,
+    progress: &Progress,
+) -> Result<Reconstruction> {
+    reconstruct_detailed(cloud, source, opts, progress).map(|d| d.reconstruction)
+}
+
+/// Runs the chamber reconstruction and keeps the intermediate results.
+pub fn reconstruct_detailed(
+    cloud: &PointCloud,
+    source: Source,
+    opts: &ReconstructOptions,
+    progress: &Progress,
+) -> Result<Detailed> {
+    let mut stages = Vec::new();
+    if cloud.len() < 100 {
+        return Err(Error::stage(
+            "radius_outlier",
+            format!("the scan has {} points; a well needs thousands", cloud.len()),
+        ));
+    }
+
+    let bar = progress.stage("outliers", 0);
+    let t0 = Instant::now();
+    let spacing = crate::filter::estimate_spacing(cloud, 4000).ok_or_else(|| {
+        Error::stage(
+            "radius_outlier",
+            "all points are at the same position: there is no surface",
+        )
+    })?;
+    let mut ror_opts = opts.radius_outlier.clone();
+    if ror_opts.radius.is_none() {
+        ror_opts.radius = Some((ror_opts.radius_factor * spacing).max(ror_opts.min_radius));
+    }
+    let ror = radius_outlier(cloud, &ror_opts)?;
+    let mut cleaned = if ror.removed == 0 {
+        cloud.clone()
+    } else {
+        cloud.filter_mask(&ror.keep)
+    };
+    record(&mut stages, "radius_outlier", t0, cloud.len(), cleaned.len());
+    if let Some(so) = &opts.statistical_outlier {
+        let t0 = Instant::now();
+        let n_in = cleaned.len();
+        let r = statistical_outlier(&cleaned, so)?;
+        if r.removed > 0 {
+            cleaned = cleaned.filter_mask(&r.keep);
+        }
+        record(&mut stages, "statistical_outlier", t0, n_in, cleaned.len());
+    }
+    if cleaned.len() < 100 {
+        return Err(Error::stage(
+            "radius_outlier",
+            format!(
+                "only {} of {} points have neighbours within {:.3} m: the scan is noise, not surfaces",
+                cleaned.len(),
+                cloud.len(),
+                ror.threshold
+            ),
+        ));
+    }
+    drop(bar);
+
+    let bar = progress.stage("downsample", 0);
+    let t0 = Instant::now();
+    let mut vox = opts.voxel.clone();
+    if vox.leaf.is_none() {
+        // The spacing of the raw scan; outlier removal hardly changes it.
+        vox.leaf = Some((vox.leaf_factor * spacing).clamp(vox.min_leaf, vox.max_leaf));
+    }
+    let down = voxel_downsample(&cleaned, &vox)?;
+    record(
+        &mut stages,
+        "voxel_downsample",
+        t0,
+        cleaned.len(),
+        down.cloud.len(),
+    );
+    drop(bar);
+
+    let bar = progress.stage("segment", 0);
+    let seg = segment(&cleaned, &down, &opts.segment)?;
+    stages.extend(seg.stages.iter().cloned());
+    drop(bar);
+
+    let bar = progress.stage("contour", 0);
+    let t0 = Instant::now();
+    let input = ContourInput {
+        floor: &seg.floor_xy,
+        walls: &seg.wall_xy,
+        spacing: seg.spacing,
+        neck: seg.neck,
+    };
+    let c = contour::extract(&input, &opts.contour)?;
+    record(
+        &mut stages,
+        "contour",
+        t0,
+        seg.floor_xy.len() + seg.wall_xy.len(),
+        c.contour.len(),
+    );
+    drop(bar);
+
+    let mut cables = Vec::new();
+    if opts.run_cables {
+        let bar = progress.stage("cables", 0);
+        let t0 = Instant::now();
+        let interior = cleaned.select(&seg.interior_indices());
+        let ctx = CableContext {
+            floor_z: seg.floor_z,
+            ceiling_z: seg.ceiling_z,
+            contour: c.contour.clone(),
+            segments: c.segments.clone(),
+            neck: seg.neck,
+            spacing,
+        };
+        cables = skeleton::extract_cables(&interior, &ctx, &opts.cables)?;
+        record(&mut stages, "cables", t0, interior.len(), cables.len());
+        drop(bar);
+    }
+
+    let chamber = Chamber {
+        kind: c.kind,
+        floor_z: seg.floor_z,
+        ceiling_z: seg.ceiling_z,
+        height: seg.height,
+        contour: c.contour,
+        segments: c.segments,
+        area: c.area,
+        perimeter: c.perimeter,
+        alpha: c.alpha,
+        neck: seg.neck,
+        wall_thickness: None,
+    };
+    let reconstruction = Reconstruction {
+        schema: RECONSTRUCTION_SCHEMA.to_string(),
+        source,
+        chamber,
+        cables,
+        stages,
+    };
+    Ok(Detailed {
+        reconstruction,
+        cleaned,
+        down,
+        segmentation: seg,
+    })
+}
+
+/// Reads a scan, fingerprints it and reconstructs it.
+pub fn reconstruct_file(
+    path: &Path,
+    opts: &ReconstructOptions,
+    progress: &Progress,
+) -> Result<Reconstruction> {
+    reconstruct_file_detailed(path, opts, progress).map(|d| d.reconstruction)
+}
+
+/// [`reconstruct_file`] keeping the intermediate results.
+pub fn reconstruct_file_detailed(
+    path: &Path,
+    opts: &ReconstructOptions,
+    progress: &Progress,
+) -> Result<Detailed> {
+    let t0 = Instant::now();
+    let bar = progress.stage("read", 0);
+    let scan = io::read(path, &io::ReadOptions::default())?;
+    let read_ms = t0.elapsed().as_secs_f64() * 1e3;
+    drop(bar);
+    let sha256 = sha256_file(path)?;
+    let source = Source {
+        path: path.display().to_string(),
+        points: scan.cloud.len(),
+        sha256,
+    };
+    let mut d = reconstruct_detailed(&scan.cloud, source, opts, progress).map_err(|e| e.with_path(path))?;
+    d.reconstruction.stages.insert(
+        0,
+        StageTiming {
+            name: "read".into(),
+            ms: read_ms,
+            points_in: scan.cloud.len(),
+            points_out: scan.cloud.len(),
+        },
+    );
+    Ok(d)
+}
+
+/// Hex sha256 of a file's bytes.
+pub fn sha256_file(path: &Path) -> Result<String> {
+    use sha2::{Digest, Sha256};
+    use std::io::Read;
+    let mut f = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    let mut h = Sha256::new();
+    let mut buf = vec![0u8; 1 << 20];
+    loop {
+        let n = f.read(&mut buf).map_err(|e| Error::io(path, e))?;
+        if n == 0 {
+            break;
+        }
+        h.update(&buf[..n]);
+    }
+    Ok(h.finalize().iter().map(|b| format!("{b:02x}")).collect())
+}

@@ -68,7 +68,8 @@ pub struct SegmentOptions {
     pub ransac: RansacOptions,
     /// Horizontal planes tried, largest first.
     pub max_horizontal_planes: usize,
-    /// A floor or ceiling plane needs at least this share of the largest horizontal plane's inliers.
+    /// A floor or ceiling plane must cover at least this share of the plan area (occupied 10 cm
+    /// cells) of the largest horizontal plane.
     pub min_plane_share: f64,
     /// Least chamber height (metres).
     pub min_height: f64,
@@ -441,7 +442,7 @@ fn floor_and_ceiling(
     let orient = Orientation::Horizontal {
         max_angle: opts.horizontal_plane_angle,
     };
-    let min_inliers = 30usize.max(horizontal.len() / 50);
+    let min_inliers = 30usize.max(horizontal.len() / 100);
     let mut remaining: Vec<usize> = horizontal.to_vec();
     let mut planes: Vec<PlaneFit> = Vec::new();
     for k in 0..opts.max_horizontal_planes {
@@ -466,7 +467,17 @@ fn floor_and_ceiling(
     if planes.is_empty() {
         return Err(Error::stage(STAGE, "no floor: no horizontal plane found"));
     }
-    let largest = planes.iter().map(|p| p.inliers.len()).max().unwrap_or(0);
+    // Size by plan area covered (occupied 10 cm cells), not by point count: the scanner sees the
+    // floor at grazing angles, often with a fraction of the ceiling's density.
+    let cells_of = |f: &PlaneFit| {
+        let mut set = std::collections::HashSet::new();
+        for &i in &f.inliers {
+            set.insert(((pts[i][0] / 0.1).floor() as i64, (pts[i][1] / 0.1).floor() as i64));
+        }
+        set.len()
+    };
+    let sized: Vec<(usize, PlaneFit)> = planes.into_iter().map(|f| (cells_of(&f), f)).collect();
+    let largest = sized.iter().map(|p| p.0).max().unwrap_or(0);
     let z_of = |f: &PlaneFit| {
         let n = f.inliers.len() as f64;
         let (x, y) = f
@@ -485,10 +496,10 @@ fn floor_and_ceiling(
         }
         hi[0] - lo[0] >= 0.3 && hi[1] - lo[1] >= 0.3
     };
-    let mut big: Vec<(f64, PlaneFit)> = planes
+    let mut big: Vec<(f64, PlaneFit)> = sized
         .into_iter()
-        .filter(|f| f.inliers.len() as f64 >= opts.min_plane_share * largest as f64 && extent_ok(f))
-        .map(|f| (z_of(&f), f))
+        .filter(|(cells, f)| *cells as f64 >= opts.min_plane_share * largest as f64 && extent_ok(f))
+        .map(|(_, f)| (z_of(&f), f))
         .collect();
     big.sort_by(|a, b| a.0.total_cmp(&b.0));
     if big.is_empty() {

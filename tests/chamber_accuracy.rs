@@ -1,0 +1,53 @@
+//! Accuracy of the chamber reconstruction against the sample generator's truth (issue 3 targets):
+//! every kind, several seeds, 2–5 mm range noise.
+
+use rayon::prelude::*;
+use wellbim::eval::{evaluate, markdown_table, Metrics, Targets};
+use wellbim::pipeline::{reconstruct, ReconstructOptions, Source};
+use wellbim::sample::{generate, SampleOptions};
+use wellbim::{Progress, WellKind};
+
+fn run(kind: WellKind, seed: u64, noise: f64) -> Metrics {
+    let s = generate(&SampleOptions {
+        kind,
+        seed,
+        points: 60_000,
+        noise,
+        ..Default::default()
+    })
+    .unwrap();
+    let src = Source {
+        path: format!("{kind}-s{seed}"),
+        points: s.cloud.len(),
+        sha256: String::new(),
+    };
+    let rec = reconstruct(
+        &s.cloud,
+        src,
+        &ReconstructOptions::chamber_only(),
+        &Progress::hidden(),
+    )
+    .unwrap_or_else(|e| panic!("{kind} seed {seed}: {e}"));
+    evaluate(&format!("{kind}-s{seed} ({:.0} mm)", noise * 1e3), &rec, &s.truth)
+}
+
+#[test]
+fn every_kind_meets_the_targets() {
+    let mut cases = Vec::new();
+    for kind in WellKind::SAMPLE_KINDS {
+        for (seed, noise) in [(1u64, 0.002), (2, 0.003), (3, 0.005)] {
+            cases.push((kind, seed, noise));
+        }
+    }
+    let rows: Vec<Metrics> = cases.par_iter().map(|&(k, s, n)| run(k, s, n)).collect();
+    println!("{}", markdown_table(&rows));
+    let t = Targets::default();
+    let failed: Vec<String> = rows
+        .iter()
+        .filter_map(|m| {
+            let f = m.failures(&t);
+            (!f.is_empty()).then(|| format!("{}: {}", m.name, f.join(", ")))
+        })
+        .collect();
+    assert!(failed.is_empty(), "targets missed:\n{}", failed.join("\n"));
+}
