@@ -4,10 +4,12 @@
 
 mod demo;
 mod import;
+mod eval;
 mod info;
 mod network;
 mod output;
 mod query;
+mod reconstruct;
 mod sample;
 mod show;
 
@@ -57,6 +59,10 @@ enum Command {
     Show(show::ShowArgs),
     /// Links between wells and cable runs: link, unlink, trace, path, neighbours, runs, relink.
     Network(network::NetworkArgs),
+    /// Reconstruct the chamber (floor contour, height, neck, kind) and cables from a scan.
+    Reconstruct(reconstruct::Args),
+    /// Reconstruct every scan with ground truth in a directory and print the accuracy table.
+    Eval(eval::Args),
 }
 
 /// Parses the command line, runs the command and returns the process exit code.
@@ -78,6 +84,8 @@ pub fn run() -> i32 {
         Command::Query(a) => query::run(a, &out),
         Command::Show(a) => show::run(a, &out),
         Command::Network(a) => network::run(a, &out),
+        Command::Reconstruct(a) => reconstruct::run(a, &out),
+        Command::Eval(a) => eval::run(a, &out),
     };
     match result {
         Ok(()) => 0,
