@@ -147,3 +147,22 @@ fn svg_dump() {
         println!("{s:?} len {:.3}", s.length());
     }
 }
+
+/// Every shape over several seeds and rotations (UTM-sized offsets): the accuracy targets hold.
+#[test]
+fn shapes_by_seeds() {
+    let shapes = [
+        ("straight", 6),
+        ("corner", 9),
+        ("tee", 12),
+        ("cross", 18),
+        ("pentagon", 7),
+        ("trapezoid", 5),
+    ];
+    for seed in 10..14u64 {
+        for (i, (shape, max_segments)) in shapes.iter().enumerate() {
+            let yaw = (seed as f64 * 47.0 + i as f64 * 31.0) % 360.0;
+            check(shape, yaw, [500_000.0 + seed as f64, 4_400_000.0], seed, *max_segments);
+        }
+    }
+}

@@ -395,16 +395,46 @@ fn line_sigma(line: &Line, pts: &[[f64; 2]]) -> f64 {
 /// arc when the wall points near the lines' intersection leave both lines on the inner side of the
 /// turn (a rounded corner), else by nothing (a sharp corner at the intersection).
 fn corners_pass(prims: Vec<Prim>, l: &[[f64; 2]], tol: f64) -> Vec<Prim> {
+    let typical_density = |prims: &[Prim]| {
+        let mut dens: Vec<f64> = prims
+            .iter()
+            .map(|p| (p, rough_len(p, l)))
+            .filter(|(_, len)| *len >= LONG)
+            .map(|(p, len)| p.walls as f64 / len)
+            .collect();
+        dens.sort_by(|a, b| a.total_cmp(b));
+        dens.get(dens.len() / 2).copied().unwrap_or(0.0)
+    };
+    // Pieces with no wall behind them (far fewer wall points per metre than the typical wall: the
+    // floor's edge at a gap in the walls, a duct mouth) go; their neighbours take their vertices,
+    // and walls that were split by them join again.
+    let typical = typical_density(&prims);
+    let orig = prims.clone();
+    let mut kept: Vec<Prim> = Vec::with_capacity(prims.len());
+    let mut lead = 0usize;
+    for p in prims {
+        let len = rough_len(&p, l);
+        let weak = p.walls < MIN_SUPPORT || (p.walls as f64) < 0.2 * typical * len;
+        if weak {
+            match kept.last_mut() {
+                Some(last) => last.len += p.len,
+                None => lead += p.len,
+            }
+        } else {
+            kept.push(p);
+        }
+    }
+    if kept.len() < 3 {
+        return orig;
+    }
+    if let Some(last) = kept.last_mut() {
+        last.len += lead;
+    }
+    merge_collinear(&mut kept, l, tol);
+    let prims = kept;
     let n = prims.len();
     let lens: Vec<f64> = prims.iter().map(|p| rough_len(p, l)).collect();
-    // Wall points per metre; a piece with far fewer than the typical wall has no wall behind it
-    // (the floor's edge at a gap in the walls, a duct mouth): not a wall of its own.
-    let mut dens: Vec<f64> = (0..n)
-        .filter(|i| lens[*i] >= LONG)
-        .map(|i| prims[i].walls as f64 / lens[i])
-        .collect();
-    dens.sort_by(|a, b| a.total_cmp(b));
-    let typical = dens.get(dens.len() / 2).copied().unwrap_or(0.0);
+    let typical = typical_density(&prims);
     // Long walls are lines; arcs and short pieces between two of them that meet at an angle are
     // the corner's shape (a fillet or nothing).
     let long: Vec<bool> = (0..n)
@@ -461,10 +491,10 @@ fn corners_pass(prims: Vec<Prim>, l: &[[f64; 2]], tol: f64) -> Vec<Prim> {
         let fillet = if cand.len() >= 8 {
             let r0 = fit_circle(&cand).map(|c| c.0.r).unwrap_or(0.1).min(reach);
             fit_fillet(&la, &lb, &cand, r0, NOISE_FLOOR).filter(|(c, t1, t2)| {
-                // As many wall points as a wall of that length has (at least a third).
+                // Wall points along it as on a wall (at least 15 % of the typical density).
                 let arc_len = c.r * cross(la.d, lb.d).atan2(dot(la.d, lb.d)).abs();
                 c.r >= 0.01
-                    && cand.len() as f64 >= 0.3 * typical * arc_len
+                    && cand.len() as f64 >= 0.15 * typical * arc_len
                     && la.at(*t1) <= la.at(l[(prims[a].s + prims[a].len) % l.len()]) + reach
                     && metrics::dist(*t1, corner) <= reach
                     && metrics::dist(*t2, corner) <= reach
