@@ -162,7 +162,13 @@ fn shapes_by_seeds() {
     for seed in 10..14u64 {
         for (i, (shape, max_segments)) in shapes.iter().enumerate() {
             let yaw = (seed as f64 * 47.0 + i as f64 * 31.0) % 360.0;
-            check(shape, yaw, [500_000.0 + seed as f64, 4_400_000.0], seed, *max_segments);
+            check(
+                shape,
+                yaw,
+                [500_000.0 + seed as f64, 4_400_000.0],
+                seed,
+                *max_segments,
+            );
         }
     }
 }

@@ -213,7 +213,13 @@ pub struct Plan {
 /// Generates a plan input. `None` for an unknown shape name.
 pub fn plan(o: &PlanOptions) -> Option<Plan> {
     let (v, radii) = shape(&o.shape)?;
-    let outline = rounded_polygon(&v, &radii, 0.01);
+    Some(plan_polygon(&v, &radii, o))
+}
+
+/// Generates a plan input for any counter-clockwise polygon with the given corner radii
+/// (`o.shape` only names the kind it should be classified as).
+pub fn plan_polygon(v: &[[f64; 2]], radii: &[f64], o: &PlanOptions) -> Plan {
+    let outline = rounded_polygon(v, radii, 0.01);
     let mut rng = Rng::new(o.seed);
     let (mut x0, mut y0, mut x1, mut y1) = (f64::MAX, f64::MAX, f64::MIN, f64::MIN);
     for p in &outline {
@@ -365,11 +371,11 @@ pub fn plan(o: &PlanOptions) -> Option<Plan> {
         center: tf(k.center),
         ..k
     });
-    Some(Plan {
+    Plan {
         outline: outline.into_iter().map(tf).collect(),
         floor: floor.into_iter().map(tf).collect(),
         walls: walls.into_iter().map(tf).collect(),
         neck,
         kind: shape_kind(&o.shape),
-    })
+    }
 }
