@@ -153,7 +153,7 @@ impl Mesh {
                 }
                 let (pa, pb) = (pts[a], pts[b]);
                 let (dx, dy) = (pb[0] - pa[0], pb[1] - pa[1]);
-                if dx.hypot(dy) > wall_link {
+                if (dx * dx + dy * dy).sqrt() > wall_link {
                     continue;
                 }
                 for (k, s) in [(a, 1.0), (b, -1.0)] {
@@ -189,7 +189,7 @@ impl Mesh {
                 [0, 1, 2].map(|i| {
                     let j = (i + 1) % 3;
                     let (a, b) = (p[i], p[j]);
-                    let l = (a[0] - b[0]).hypot(a[1] - b[1]);
+                    let l = ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt();
                     let solid = w[i]
                         && w[j]
                         && (l <= wall_link

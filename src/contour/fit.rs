@@ -48,7 +48,7 @@ pub(crate) fn cross(a: [f64; 2], b: [f64; 2]) -> f64 {
     a[0] * b[1] - a[1] * b[0]
 }
 pub(crate) fn norm(a: [f64; 2]) -> f64 {
-    a[0].hypot(a[1])
+    (a[0] * a[0] + a[1] * a[1]).sqrt()
 }
 
 /// Fit quality: root mean square and largest absolute residual.
@@ -192,7 +192,7 @@ pub(crate) fn fit_circle(pts: &[[f64; 2]]) -> Option<(Circle, Quality)> {
         let mut jte = nalgebra::Vector3::<f64>::zeros();
         for p in pts {
             let (dx, dy) = (p[0] - mx - c[0], p[1] - my - c[1]);
-            let d = dx.hypot(dy).max(1e-12);
+            let d = (dx * dx + dy * dy).sqrt().max(1e-12);
             let e = d - r;
             let j = nalgebra::Vector3::new(-dx / d, -dy / d, -1.0);
             jtj += j * j.transpose();

@@ -5,7 +5,7 @@ use crate::pipeline::types::Segment;
 use geo::{Area, BooleanOps, Coord, LineString, Polygon};
 
 pub fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
-    (a[0] - b[0]).hypot(a[1] - b[1])
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt()
 }
 
 /// Distance from `q` to the segment `a`–`b`.

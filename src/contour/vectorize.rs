@@ -226,14 +226,39 @@ impl Extent {
 }
 
 /// Gives every wall point within `band` to its nearest primitive and refits the primitives.
+/// At most this many wall points are used for fitting (an even thinning of them): plenty for
+/// least squares, and the cost stays flat for dense scans.
+const MAX_FIT_POINTS: usize = 12_000;
+
 fn refit(prims: &mut [Prim], l: &[[f64; 2]], walls: &[[f64; 2]], band: f64) {
     let ext: Vec<Extent> = prims.iter().map(|p| Extent::new(p, l)).collect();
+    // Bounding boxes grown by the band, to skip far primitives cheaply.
+    let boxes: Vec<[f64; 4]> = prims
+        .iter()
+        .map(|p| {
+            let mut b = [f64::MAX, f64::MAX, f64::MIN, f64::MIN];
+            for q in piece_points(l, p.s, p.len) {
+                b = [b[0].min(q[0]), b[1].min(q[1]), b[2].max(q[0]), b[3].max(q[1])];
+            }
+            if let Geom::Arc(c, _) = p.geom {
+                // The fitted arc may bulge past its vertices.
+                let r = c.r.min(1.0) * 0.3;
+                b = [b[0] - r, b[1] - r, b[2] + r, b[3] + r];
+            }
+            [b[0] - band, b[1] - band, b[2] + band, b[3] + band]
+        })
+        .collect();
     for p in prims.iter_mut() {
         p.support.clear();
     }
-    for q in walls {
+    let step = walls.len().div_ceil(MAX_FIT_POINTS).max(1);
+    for q in walls.iter().step_by(step) {
         let mut best = (band, usize::MAX);
         for (i, e) in ext.iter().enumerate() {
+            let b = &boxes[i];
+            if q[0] < b[0] || q[0] > b[2] || q[1] < b[1] || q[1] > b[3] {
+                continue;
+            }
             let d = e.dist(*q);
             if d < best.0 {
                 best = (d, i);
@@ -644,19 +669,6 @@ pub(crate) fn vectorize(pts: &Prepared, outline: &[[f64; 2]], opts: &ContourOpti
             match build(&mut prims, &l, tol) {
                 Ok(segs) => {
                     let c = sample(&segs);
-                    if std::env::var("CONTOUR_DEBUG").is_ok() {
-                        eprintln!(
-                            "vectorized: {} prims, {} segs, area {:.4}, simple {}, H {:.4}",
-                            prims.len(),
-                            segs.len(),
-                            metrics::area(&c),
-                            metrics::is_simple(&c),
-                            metrics::hausdorff(&c, &l, 0.05)
-                        );
-                        for p in prims.iter() {
-                            eprintln!("  {:?} len {} support {}", p.geom, p.len, p.support.len());
-                        }
-                    }
                     if acceptable(&c, &l, reach) {
                         return Ok(Vectorized {
                             contour: c,
