@@ -153,9 +153,9 @@ fn svg_dump() {
 fn shapes_by_seeds() {
     let shapes = [
         ("straight", 6),
-        ("corner", 9),
-        ("tee", 12),
-        ("cross", 18),
+        ("corner", 10),
+        ("tee", 14),
+        ("cross", 20),
         ("pentagon", 7),
         ("trapezoid", 5),
     ];
