@@ -1,0 +1,224 @@
+//! Maximum inscribed sphere per seed: for a seed surface point, the local cable direction is the
+//! principal axis of its neighbourhood; in the cross-section plane normal to it, the circle through
+//! the seed that most neighbours lie on is found from sampled hypotheses (seed + two neighbours) and
+//! refined by a robust geometric fit; the direction is then re-estimated from that circle's inliers
+//! only (so a touching neighbour cable does not tilt it) and the fit repeated. The circle's centre is
+//! the medial (axis) point of the seed, its radius the local cable radius. No normals are needed,
+//! which matters on sparse scans (a few points across a cable). Seeds whose neighbourhood is not a
+//! tube of plausible radius (planes, box edges, thin rungs, buckets, mist) give nothing.
+
+use super::geom::*;
+use crate::cloud::SpatialIndex;
+use rayon::prelude::*;
+
+/// A medial point: the centre of the maximal inscribed circle of one seed's cross-section.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AxisPoint {
+    pub p: V3,
+    /// Unit axis direction (sign arbitrary).
+    pub d: V3,
+    pub r: f64,
+    /// Number of inlier surface points of the fit.
+    pub support: usize,
+}
+
+/// Parameters of the per-seed fits (all lengths in metres).
+#[derive(Debug, Clone, Copy)]
+pub struct FitParams {
+    /// Neighbourhood radius of a seed (long enough along a cable for its direction).
+    pub rho: f64,
+    pub r_min: f64,
+    pub r_max: f64,
+    /// Inlier band of the circle fits (about 2.5 × the surface noise).
+    pub eps: f64,
+    /// Most neighbours used per seed (a deterministic subsample beyond that).
+    pub max_neighbours: usize,
+    /// Random circle hypotheses per seed.
+    pub hypotheses: usize,
+}
+
+/// Fits every seed in parallel; returns the accepted medial points in seed order, with the RMS
+/// residual of each fit.
+pub fn axis_points(
+    pts: &[V3],
+    index: &SpatialIndex,
+    seeds: &[usize],
+    fp: &FitParams,
+) -> Vec<(AxisPoint, f64)> {
+    seeds
+        .par_iter()
+        .filter_map(|&s| fit_seed(pts, index, s, fp))
+        .collect()
+}
+
+/// The circle through the origin and two points, `None` when they are (nearly) collinear.
+fn circle_through_origin(a: [f64; 2], b: [f64; 2]) -> Option<Circle> {
+    // |c|² = |c − a|² and |c|² = |c − b|²  ⇒  2 c·a = |a|², 2 c·b = |b|².
+    let det = 2.0 * (a[0] * b[1] - a[1] * b[0]);
+    if det.abs() < 1e-12 {
+        return None;
+    }
+    let la = a[0] * a[0] + a[1] * a[1];
+    let lb = b[0] * b[0] + b[1] * b[1];
+    let cx = (la * b[1] - lb * a[1]) / det;
+    let cy = (a[0] * lb - b[0] * la) / det;
+    Some(Circle {
+        c: [cx, cy],
+        r: cx.hypot(cy),
+    })
+}
+
+fn project(pts: &[V3], nb: &[usize], o: V3, u: V3, v: V3) -> Vec<[f64; 2]> {
+    nb.iter()
+        .map(|&j| {
+            let w = sub(pts[j], o);
+            [dot(w, u), dot(w, v)]
+        })
+        .collect()
+}
+
+/// Best circle through the seed (the origin) by sampled hypotheses, refined on its inliers.
+fn seed_circle(q: &[[f64; 2]], fp: &FitParams, rng: &mut crate::rng::Rng) -> Option<(Circle, f64, usize)> {
+    let n = q.len();
+    let mut best: Option<(usize, Circle)> = None;
+    for _ in 0..fp.hypotheses {
+        let a = rng.below(n);
+        let b = rng.below(n);
+        if a == b {
+            continue;
+        }
+        let Some(c) = circle_through_origin(q[a], q[b]) else {
+            continue;
+        };
+        if c.r < 0.7 * fp.r_min || c.r > 1.3 * fp.r_max {
+            continue;
+        }
+        let cnt = q
+            .iter()
+            .filter(|p| ((p[0] - c.c[0]).hypot(p[1] - c.c[1]) - c.r).abs() < fp.eps)
+            .count();
+        if best.is_none_or(|(k, _)| cnt > k) {
+            best = Some((cnt, c));
+        }
+    }
+    let (_, c0) = best?;
+    let (c1, _, _) = fit_circle_geometric(q, c0, 2.0 * fp.eps, None, 6)?;
+    fit_circle_geometric(q, c1, 1.5 * fp.eps, None, 6)
+}
+
+fn fit_seed(pts: &[V3], index: &SpatialIndex, s: usize, fp: &FitParams) -> Option<(AxisPoint, f64)> {
+    let ps = pts[s];
+    let mut nb = index.within(&ps, fp.rho);
+    if nb.len() < 8 {
+        return None;
+    }
+    nb.sort_unstable();
+    if nb.len() > fp.max_neighbours {
+        let step = nb.len() as f64 / fp.max_neighbours as f64;
+        nb = (0..fp.max_neighbours)
+            .map(|k| nb[(k as f64 * step) as usize])
+            .collect();
+        if !nb.contains(&s) {
+            nb.push(s);
+        }
+    }
+    // Direction: principal axis of the neighbourhood (a cable is long within it).
+    let mut cov = Cov::default();
+    for &j in &nb {
+        cov.add(sub(pts[j], ps), 1.0);
+    }
+    let (vals, vecs) = sym_eigen(cov.central());
+    if vals[0] <= 0.0 || vals[1] > 0.6 * vals[0] {
+        return None;
+    }
+    let mut rng = crate::rng::Rng::stream(0x5eed, s as u64);
+    let mut d = vecs[0];
+    let mut result = None;
+    for round in 0..2 {
+        let (u, v) = basis(d);
+        let q = project(pts, &nb, ps, u, v);
+        let (c, rms, n_in) = seed_circle(&q, fp, &mut rng)?;
+        let inl: Vec<usize> = nb
+            .iter()
+            .zip(&q)
+            .filter(|(_, w)| ((w[0] - c.c[0]).hypot(w[1] - c.c[1]) - c.r).abs() < 1.5 * fp.eps)
+            .map(|(j, _)| *j)
+            .collect();
+        result = Some((c, rms, n_in, u, v, inl.clone()));
+        if round == 0 {
+            // Re-estimate the direction from this cable's own points only.
+            let mut ci = Cov::default();
+            for &j in &inl {
+                ci.add(sub(pts[j], ps), 1.0);
+            }
+            let (vv, ve) = sym_eigen(ci.central());
+            if inl.len() < 6 || vv[1] > 0.5 * vv[0] {
+                break;
+            }
+            d = if dot(ve[0], d) < 0.0 {
+                scale(ve[0], -1.0)
+            } else {
+                ve[0]
+            };
+        }
+    }
+    let (c, rms, n_in, u, v, inl) = result?;
+    if c.r < 0.7 * fp.r_min || c.r > 1.3 * fp.r_max || n_in < 6 || 3 * n_in < nb.len() {
+        return None;
+    }
+    let inside = nb
+        .iter()
+        .filter(|&&j| {
+            let w = sub(pts[j], ps);
+            (dot(w, u) - c.c[0]).hypot(dot(w, v) - c.c[1]) < 0.6 * c.r
+        })
+        .count();
+    if 5 * inside > n_in {
+        return None;
+    }
+    let seed_res = (c.c[0].hypot(c.c[1]) - c.r).abs();
+    if seed_res > 1.5 * fp.eps || rms > 0.8 * fp.eps {
+        return None;
+    }
+    let mut angles: Vec<f64> = inl
+        .iter()
+        .map(|&j| {
+            let w = sub(pts[j], ps);
+            (dot(w, v) - c.c[1]).atan2(dot(w, u) - c.c[0])
+        })
+        .collect();
+    let (span, hole) = arc_stats(&mut angles);
+    if span < 0.8 || hole > 0.5 * span {
+        return None;
+    }
+    Some((
+        AxisPoint {
+            p: add(ps, add(scale(u, c.c[0]), scale(v, c.c[1]))),
+            d,
+            r: c.r,
+            support: n_in,
+        },
+        rms,
+    ))
+}
+
+/// The angular extent (radians) covered by a set of angles (2π minus the largest empty gap) and the
+/// largest empty gap inside that extent (a sharp edge fitted by a circle leaves one at the corner).
+pub fn arc_stats(angles: &mut [f64]) -> (f64, f64) {
+    if angles.len() < 2 {
+        return (0.0, 0.0);
+    }
+    angles.sort_by(f64::total_cmp);
+    let mut g1 = angles[0] + std::f64::consts::TAU - angles[angles.len() - 1];
+    let mut g2 = 0.0f64;
+    for w in angles.windows(2) {
+        let g = w[1] - w[0];
+        if g > g1 {
+            g2 = g1;
+            g1 = g;
+        } else {
+            g2 = g2.max(g);
+        }
+    }
+    (std::f64::consts::TAU - g1, g2)
+}
