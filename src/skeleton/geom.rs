@@ -234,7 +234,7 @@ pub fn solve3(a: [[f64; 3]; 3], b: [f64; 3]) -> Option<[f64; 3]> {
     };
     let d = det(a);
     let scale_ = a.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
-    if !(d.abs() > 1e-12 * scale_.powi(3).max(1e-300)) {
+    if d.is_nan() || d.abs() <= 1e-12 * scale_.powi(3).max(1e-300) {
         return None;
     }
     let mut out = [0.0; 3];

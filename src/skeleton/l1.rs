@@ -45,7 +45,7 @@ fn theta(r2: f64, h: f64) -> f64 {
 
 /// Runs the contraction. `q_dirs`, when given, holds a unit direction per input point.
 pub fn l1_medial(q: &[V3], q_dirs: Option<&[V3]>, x0: Vec<V3>, opts: &L1Options) -> L1Skeleton {
-    if q.is_empty() || x0.is_empty() || !(opts.h > 0.0) {
+    if q.is_empty() || x0.is_empty() || opts.h.is_nan() || opts.h <= 0.0 {
         return L1Skeleton::default();
     }
     let q_index = SpatialIndex::new(q);

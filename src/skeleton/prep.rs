@@ -8,7 +8,7 @@ use rayon::prelude::*;
 /// Groups points into cubic voxels of edge `size`. Returns, per occupied voxel, the indices of its
 /// points (in input order), voxels in a deterministic order.
 pub fn voxel_groups(points: &[V3], size: f64) -> Vec<Vec<usize>> {
-    if points.is_empty() || !(size > 0.0) {
+    if points.is_empty() || size.is_nan() || size <= 0.0 {
         return Vec::new();
     }
     let b = match crate::Bounds::of(points) {

@@ -163,14 +163,14 @@ pub fn synth_interior(opts: &SynthOptions) -> SynthScene {
     let mut inst: Vec<f32> = Vec::new();
     let area_pts = |area: f64| (area / (opts.spacing * opts.spacing)).round() as usize;
     let noise = opts.noise;
-    let mut emit = |p: V3,
-                    n: V3,
-                    l: u8,
-                    i: i32,
-                    rng: &mut Rng,
-                    pos: &mut Vec<V3>,
-                    lab: &mut Vec<f32>,
-                    inst: &mut Vec<f32>| {
+    let emit = |p: V3,
+                n: V3,
+                l: u8,
+                i: i32,
+                rng: &mut Rng,
+                pos: &mut Vec<V3>,
+                lab: &mut Vec<f32>,
+                inst: &mut Vec<f32>| {
         let ray = sub(p, scanner);
         if dot(ray, n) >= -0.05 * norm(ray) {
             return; // facing away from the scanner

@@ -203,6 +203,7 @@ fn find(p: &mut [usize], i: usize) -> usize {
 
 /// The compatibility cost of bridging end `a` (position, outward tangent, radius) to end `b`, or
 /// `None` when they cannot be one cable.
+#[allow(clippy::too_many_arguments)]
 fn bridge_cost(pa: V3, ta: V3, ra: f64, pb: V3, tb: V3, rb: f64, max_gap: f64, h: f64) -> Option<f64> {
     let d = dist(pa, pb);
     if d > max_gap {
