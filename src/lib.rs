@@ -10,7 +10,9 @@
 //! [`sample`] makes synthetic scans with exact ground truth.
 
 pub mod cloud;
+pub mod contour;
 pub mod db;
+pub mod demo;
 pub mod error;
 pub mod eval;
 pub mod filter;
@@ -28,3 +30,5 @@ pub use cloud::{Bounds, PointCloud};
 pub use error::{Error, Position, Result};
 pub use progress::Progress;
 pub use types::{Neck, WellKind};
+pub mod export;
+pub mod model;

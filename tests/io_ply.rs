@@ -1,5 +1,7 @@
 //! PLY reader/writer: round trip, ascii / big-endian / float variants, extra properties, bad input.
 
+#![allow(clippy::needless_range_loop)]
+
 use std::path::Path;
 use wellbim::io::{read, write_ply, Format, ReadOptions};
 use wellbim::{Error, PointCloud, Position};
@@ -215,13 +217,20 @@ fn no_xyz_wrong_magic_empty_nan() {
     assert!(msg.contains("point 1") && msg.contains("non-finite"), "{msg}");
     assert_eq!(pos, Position::Line(9));
 
+    // Binary: the writer refuses non-finite coordinates, so the file is made by hand.
+    let c = PointCloud::from_positions(vec![[0.0; 3], [1.0, f64::INFINITY, 0.0]]);
+    let e = write_ply(&d.path().join("w.ply"), &c).unwrap_err();
+    assert!(e.to_string().contains("point 1"), "{e}");
     let p = d.path().join("inf.ply");
-    let mut c = PointCloud::from_positions(vec![[0.0; 3], [1.0, f64::INFINITY, 0.0]]);
-    c.intensity = None;
-    write_ply(&p, &c).unwrap();
+    let mut b = b"ply\nformat binary_little_endian 1.0\nelement vertex 2\nproperty double x\nproperty double y\nproperty double z\nend_header\n".to_vec();
+    let header = b.len() as u64;
+    for v in [0.0, 0.0, 0.0, 1.0, f64::INFINITY, 0.0f64] {
+        b.extend_from_slice(&v.to_le_bytes());
+    }
+    std::fs::write(&p, &b).unwrap();
     let (msg, pos) = format_pos(&read(&p, &ReadOptions::default()).unwrap_err());
     assert!(msg.contains("point 1"), "{msg}");
-    assert!(matches!(pos, Position::Byte(_)));
+    assert_eq!(pos, Position::Byte(header + 24));
 }
 
 #[test]
@@ -252,4 +261,62 @@ fn missing_file_and_directory_are_io_errors() {
     assert!(matches!(e, Error::Io { .. }), "{e:?}");
     assert!(e.to_string().contains("directory"), "{e}");
     let _ = Path::new("");
+}
+
+mod prop {
+    use super::*;
+    use proptest::prelude::*;
+    use wellbim::io::{write_las, LasWriteOptions};
+
+    fn clouds() -> impl Strategy<Value = PointCloud> {
+        proptest::collection::vec(
+            (
+                (-1e6f64..1e6, -1e6f64..1e6, -1e3f64..1e3),
+                0.0f32..=1.0,
+                any::<[u8; 3]>(),
+                any::<u16>(),
+                any::<f32>().prop_filter("finite", |v| v.is_finite()),
+            ),
+            0..200,
+        )
+        .prop_map(|rows| {
+            let mut c = PointCloud::from_positions(rows.iter().map(|r| [r.0 .0, r.0 .1, r.0 .2]).collect());
+            c.intensity = Some(rows.iter().map(|r| r.1).collect());
+            c.rgb = Some(rows.iter().map(|r| r.2).collect());
+            c.scan_id = Some(rows.iter().map(|r| r.3).collect());
+            c.set_extra("a", rows.iter().map(|r| r.4).collect());
+            c
+        })
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(24))]
+
+        #[test]
+        fn ply_round_trip_is_exact(c in clouds()) {
+            let d = tempfile::tempdir().unwrap();
+            let p = d.path().join("p.ply");
+            write_ply(&p, &c).unwrap();
+            let s = read(&p, &keep()).unwrap();
+            prop_assert_eq!(s.cloud, c);
+        }
+
+        #[test]
+        fn las_round_trip_within_scale(c in clouds()) {
+            let d = tempfile::tempdir().unwrap();
+            let p = d.path().join("p.las");
+            // 1 mm steps cover ±2000 km.
+            let o = LasWriteOptions { scale: [1e-3; 3], offset: None };
+            write_las(&p, &c, &o).unwrap();
+            let s = read(&p, &keep()).unwrap();
+            prop_assert_eq!(s.cloud.len(), c.len());
+            for (a, b) in s.cloud.positions.iter().zip(&c.positions) {
+                for k in 0..3 {
+                    prop_assert!((a[k] - b[k]).abs() <= 0.5e-3 + 1e-6);
+                }
+            }
+            prop_assert_eq!(s.cloud.extra("a"), c.extra("a"));
+            prop_assert_eq!(&s.cloud.rgb, &c.rgb);
+        }
+    }
 }
