@@ -11,6 +11,7 @@ use wellbim::export::sample::sample_network;
 fn citygml_both_versions_validate_clean_and_are_deterministic() {
     let dir = out_dir("citygml");
     let set = sample_network(3);
+    let mut files = Vec::new();
     for (v, name) in [
         (CityGmlVersion::V2Utility, "net_cg2.gml"),
         (CityGmlVersion::V3, "net_cg3.gml"),
@@ -32,6 +33,12 @@ fn citygml_both_versions_validate_clean_and_are_deterministic() {
             "CityGML must be deterministic"
         );
         assert!(again.contains("urn:ogc:def:crs:EPSG::4547"));
-        validate(&p);
+        files.push(p);
     }
+    std::thread::scope(|s| {
+        let hs: Vec<_> = files.iter().map(|p| s.spawn(move || validate(p))).collect();
+        for h in hs {
+            h.join().unwrap();
+        }
+    });
 }

@@ -77,10 +77,16 @@ impl Metrics {
             f.push(format!("Hausdorff {:.3} m > {}", self.hausdorff, t.max_hausdorff));
         }
         if !(self.vertices_within >= t.min_vertices_within) {
-            f.push(format!("vertices within 3 cm {:.1} %", 100.0 * self.vertices_within));
+            f.push(format!(
+                "vertices within 3 cm {:.1} %",
+                100.0 * self.vertices_within
+            ));
         }
         if !(self.outline_within >= t.min_outline_within) {
-            f.push(format!("outline within 3 cm {:.1} %", 100.0 * self.outline_within));
+            f.push(format!(
+                "outline within 3 cm {:.1} %",
+                100.0 * self.outline_within
+            ));
         }
         if !(self.height_error <= t.max_height_error) {
             f.push(format!("height error {:.4} m", self.height_error));
@@ -94,7 +100,11 @@ impl Metrics {
 
 fn polygon(ring: &[[f64; 2]]) -> Polygon<f64> {
     Polygon::new(
-        LineString::from(ring.iter().map(|p| Coord { x: p[0], y: p[1] }).collect::<Vec<_>>()),
+        LineString::from(
+            ring.iter()
+                .map(|p| Coord { x: p[0], y: p[1] })
+                .collect::<Vec<_>>(),
+        ),
         vec![],
     )
 }

@@ -16,8 +16,9 @@ use crate::error::{Error, Result};
 use crate::model::chamber::{chamber_shape, ChamberOptions, ChamberShape};
 use crate::model::tube::clean_polyline;
 use crate::model::{Mesh, PolySolid};
+use rayon::prelude::*;
 use serde::Serialize;
-use std::collections::{BTreeMap, HashMap};
+use std::collections::HashMap;
 
 /// What an export wrote.
 #[derive(Debug, Clone, Default, PartialEq, Serialize)]
@@ -34,6 +35,25 @@ pub struct ExportStats {
 }
 
 /// A well ready for export: the asset, its cleaned shape and solid.
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn numbers_format_short_and_exact() {
+        let f = |v: f64, d: usize| {
+            let mut s = String::new();
+            super::fmt_num(&mut s, v, d);
+            s
+        };
+        assert_eq!(f(500000.12345, 4), "500000.1235");
+        assert_eq!(f(-0.00004, 4), "0");
+        assert_eq!(f(-1.5, 4), "-1.5");
+        assert_eq!(f(2.0, 4), "2");
+        assert_eq!(f(0.0305, 4), "0.0305");
+        assert_eq!(f(3400000.0001, 4), "3400000.0001");
+        assert_eq!(f(1e300, 4).len(), 301);
+    }
+}
+
 #[derive(Debug, Clone)]
 pub struct PreparedWell<'a> {
     pub asset: &'a WellAsset,
@@ -122,6 +142,35 @@ fn finite3(p: &[f64; 3]) -> bool {
     p.iter().all(|v| v.is_finite())
 }
 
+fn prepare_well<'a>(w: &'a WellAsset, chamber: &ChamberOptions) -> Result<PreparedWell<'a>> {
+    let what = format!("well {}", w.id);
+    let shape = chamber_shape(
+        &what,
+        &w.footprint,
+        w.floor_elevation,
+        w.ceiling_elevation,
+        w.neck.as_ref(),
+        chamber,
+    )?;
+    let solid = shape
+        .solid()
+        .map_err(|e| Error::Invalid(format!("{what}: {e}")))?;
+    let mesh = solid
+        .to_mesh()
+        .map_err(|e| Error::Invalid(format!("{what}: {e}")))?;
+    if !mesh.is_closed() {
+        return Err(Error::Internal(format!("{what}: chamber solid is not closed")));
+    }
+    let volume = mesh.volume();
+    Ok(PreparedWell {
+        asset: w,
+        shape,
+        solid,
+        mesh,
+        volume,
+    })
+}
+
 /// Checks and resolves an asset set for export. Errors when there is nothing to export, when ids
 /// repeat, or when a well's or cable's geometry is unusable (named in the message).
 pub fn prepare<'a>(set: &'a AssetSet, chamber: &ChamberOptions) -> Result<Prepared<'a>> {
@@ -136,38 +185,17 @@ pub fn prepare<'a>(set: &'a AssetSet, chamber: &ChamberOptions) -> Result<Prepar
         ));
     }
     let mut seen = HashMap::new();
-    let mut wells = Vec::with_capacity(set.wells.len());
     let mut well_ix: HashMap<&str, usize> = HashMap::new();
     for w in &set.wells {
         check_id("well", &w.id, &mut seen, "well")?;
-        let what = format!("well {}", w.id);
-        let shape = chamber_shape(
-            &what,
-            &w.footprint,
-            w.floor_elevation,
-            w.ceiling_elevation,
-            w.neck.as_ref(),
-            chamber,
-        )?;
-        let solid = shape
-            .solid()
-            .map_err(|e| Error::Invalid(format!("{what}: {e}")))?;
-        let mesh = solid
-            .to_mesh()
-            .map_err(|e| Error::Invalid(format!("{what}: {e}")))?;
-        if !mesh.is_closed() {
-            return Err(Error::Internal(format!("{what}: chamber solid is not closed")));
-        }
-        let volume = mesh.volume();
-        well_ix.insert(&w.id, wells.len());
-        wells.push(PreparedWell {
-            asset: w,
-            shape,
-            solid,
-            mesh,
-            volume,
-        });
+        well_ix.insert(&w.id, well_ix.len());
     }
+    // the solids are independent: build them on all cores (order kept, so output is deterministic)
+    let wells = set
+        .wells
+        .par_iter()
+        .map(|w| prepare_well(w, chamber))
+        .collect::<Result<Vec<_>>>()?;
     let mut skipped = Vec::new();
     // runs first so cables can point at them
     let mut run_of_cable: HashMap<&str, usize> = HashMap::new();
@@ -310,56 +338,82 @@ pub fn prepare<'a>(set: &'a AssetSet, chamber: &ChamberOptions) -> Result<Prepar
     })
 }
 
-/// Makes XML `gml:id`s (NCName) from asset ids: unique, stable for the same input, readable.
-#[derive(Debug, Default)]
-pub(crate) struct XmlIds {
-    used: HashMap<String, usize>,
-    by_key: BTreeMap<(String, String), String>,
-}
+/// Makes XML `gml:id`s (NCName) from asset ids: `PREFIX_id` when the id is already safe, else the
+/// id with unsafe characters replaced plus a short hash of the original, so ids stay unique (asset
+/// ids are unique, checked by [`prepare`]), stable and readable. Stateless, so it can be shared by
+/// threads.
+#[derive(Debug, Default, Clone, Copy)]
+pub(crate) struct XmlIds;
 
 impl XmlIds {
     /// The id for asset `id` of kind `prefix` ("W", "C", "P", ...).
-    pub fn get(&mut self, prefix: &str, id: &str) -> String {
-        if let Some(s) = self.by_key.get(&(prefix.to_string(), id.to_string())) {
-            return s.clone();
-        }
-        let mut s = String::with_capacity(prefix.len() + 1 + id.len());
+    pub fn get(&self, prefix: &str, id: &str) -> String {
+        use sha2::{Digest, Sha256};
+        let mut s = String::with_capacity(prefix.len() + 1 + id.len() + 9);
         s.push_str(prefix);
         s.push('_');
+        let mut changed = false;
         for ch in id.chars() {
-            if ch.is_ascii_alphanumeric() || ch == '_' || ch == '-' || ch == '.' {
+            if ch.is_ascii_alphanumeric() || ch == '-' || ch == '.' {
                 s.push(ch);
             } else {
+                // '_' is replaced too, so "a_b" and "a b" cannot meet
                 s.push('_');
+                changed = true;
             }
         }
-        let n = self.used.entry(s.clone()).or_insert(0);
-        *n += 1;
-        if *n > 1 {
-            s = format!("{s}_{n}");
+        if changed {
+            let h = Sha256::digest(id.as_bytes());
+            s.push('_');
+            for b in &h[..4] {
+                s.push_str(&format!("{b:02x}"));
+            }
         }
-        self.by_key
-            .insert((prefix.to_string(), id.to_string()), s.clone());
         s
     }
 }
 
-/// Formats a coordinate with at most `decimals` decimals, without trailing zeros.
+/// Formats a number with at most `decimals` (≤ 9) decimals, without trailing zeros. Fast path
+/// through integers (exports write millions of coordinates); falls back to `format!` for huge or
+/// non-finite values.
 pub(crate) fn fmt_num(out: &mut String, v: f64, decimals: usize) {
     use std::fmt::Write;
-    let start = out.len();
-    let _ = write!(out, "{v:.decimals$}");
-    if out[start..].contains('.') {
-        while out.ends_with('0') {
-            out.pop();
+    const POW: [f64; 10] = [1.0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9];
+    let d = decimals.min(9);
+    let scaled = (v * POW[d]).round();
+    if !scaled.is_finite() || scaled.abs() >= 9.0e15 {
+        let start = out.len();
+        let _ = write!(out, "{v:.d$}");
+        if out[start..].contains('.') {
+            while out.ends_with('0') {
+                out.pop();
+            }
+            if out.ends_with('.') {
+                out.pop();
+            }
         }
-        if out.ends_with('.') {
-            out.pop();
-        }
+        return;
     }
-    if &out[start..] == "-0" {
-        out.truncate(start);
+    let mut n = scaled as i64;
+    if n == 0 {
         out.push('0');
+        return;
+    }
+    if n < 0 {
+        out.push('-');
+        n = -n;
+    }
+    let unit = POW[d] as i64;
+    let int = n / unit;
+    let mut frac = n % unit;
+    let _ = write!(out, "{int}");
+    if frac != 0 {
+        let mut width = d;
+        while frac % 10 == 0 {
+            frac /= 10;
+            width -= 1;
+        }
+        let _ = write!(out, ".{frac:0width$}");
     }
 }
 

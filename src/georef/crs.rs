@@ -51,13 +51,19 @@ impl Crs {
                 "EPSG:{code} ({name}) is not a projected CRS; wellbim needs a projected CRS in metres"
             )));
         }
-        let metres = proj4.contains("+units=m ") || proj4.ends_with("+units=m") || wkt_last_unit_is_metre(&wkt);
+        let metres =
+            proj4.contains("+units=m ") || proj4.ends_with("+units=m") || wkt_last_unit_is_metre(&wkt);
         if !metres {
             return Err(Error::Invalid(format!(
                 "EPSG:{code} ({name}) is not in metres; wellbim needs a projected CRS in metres"
             )));
         }
-        Ok(Crs { epsg: code, name, wkt, proj4 })
+        Ok(Crs {
+            epsg: code,
+            name,
+            wkt,
+            proj4,
+        })
     }
 
     /// Parses `EPSG:NNNN` (case-insensitive) or a bare code.
@@ -68,9 +74,9 @@ impl Crs {
             .or_else(|| t.strip_prefix("epsg:"))
             .or_else(|| t.strip_prefix("Epsg:"))
             .unwrap_or(t);
-        let code: u32 = digits.parse().map_err(|_| {
-            Error::Invalid(format!("invalid CRS `{s}`: expected EPSG:NNNN, e.g. EPSG:4547"))
-        })?;
+        let code: u32 = digits
+            .parse()
+            .map_err(|_| Error::Invalid(format!("invalid CRS `{s}`: expected EPSG:NNNN, e.g. EPSG:4547")))?;
         Crs::from_epsg(code)
     }
 

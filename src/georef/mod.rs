@@ -9,6 +9,6 @@ mod transform;
 
 pub use crs::{Crs, WGS84_PROJ4};
 pub use transform::{
-    fit_control_points, parse_control_points, read_control_points, ControlPoint, Fit, FitOptions,
-    Residual, Transform,
+    fit_control_points, parse_control_points, read_control_points, ControlPoint, Fit, FitOptions, Residual,
+    Transform,
 };

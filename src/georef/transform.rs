@@ -117,7 +117,8 @@ impl Transform {
     /// `self ∘ other`: first `other`, then `self`.
     pub fn compose(&self, other: &Transform) -> Transform {
         let m = self.matrix() * other.matrix();
-        let t = self.matrix() * Vector3::from(other.translation) * self.scale + Vector3::from(self.translation);
+        let t =
+            self.matrix() * Vector3::from(other.translation) * self.scale + Vector3::from(self.translation);
         Transform::from_parts(&m, &t, self.scale * other.scale)
     }
 }
@@ -232,8 +233,14 @@ pub fn fit_control_points(points: &[ControlPoint], opts: &FitOptions) -> Result<
         )));
     }
     let nf = n as f64;
-    let cs = points.iter().fold(Vector3::zeros(), |a, p| a + Vector3::from(p.scan)) / nf;
-    let cw = points.iter().fold(Vector3::zeros(), |a, p| a + Vector3::from(p.world)) / nf;
+    let cs = points
+        .iter()
+        .fold(Vector3::zeros(), |a, p| a + Vector3::from(p.scan))
+        / nf;
+    let cw = points
+        .iter()
+        .fold(Vector3::zeros(), |a, p| a + Vector3::from(p.world))
+        / nf;
     // Spread of the scan targets: the second principal axis must not vanish.
     let mut cov_s = Matrix3::zeros();
     let mut cov_ws = Matrix3::zeros();
@@ -259,7 +266,11 @@ pub fn fit_control_points(points: &[ControlPoint], opts: &FitOptions) -> Result<
     let svd = cov_ws.svd(true, true);
     let (u, vt) = match (svd.u, svd.v_t) {
         (Some(u), Some(vt)) => (u, vt),
-        _ => return Err(Error::Internal("SVD of the control-point covariance failed".into())),
+        _ => {
+            return Err(Error::Internal(
+                "SVD of the control-point covariance failed".into(),
+            ))
+        }
     };
     let d = (u * vt).determinant();
     let mut dmat = Matrix3::identity();
@@ -344,7 +355,11 @@ mod tests {
         let t = Transform::from_origin_yaw([500_123.4, 3_400_456.7, 21.3], 37.5);
         let fit = fit_control_points(&targets(&t, 0.0, 1), &FitOptions::default()).unwrap();
         assert!(fit.rms < 1e-9, "{}", fit.rms);
-        assert!((fit.transform.yaw_deg() - 37.5).abs() < 1e-7, "{}", fit.transform.yaw_deg());
+        assert!(
+            (fit.transform.yaw_deg() - 37.5).abs() < 1e-7,
+            "{}",
+            fit.transform.yaw_deg()
+        );
         let inv = fit.transform.inverse().compose(&t);
         let p = inv.apply_point([3.0, 4.0, 5.0]);
         assert!((p[0] - 3.0).abs() < 1e-8 && (p[1] - 4.0).abs() < 1e-8 && (p[2] - 5.0).abs() < 1e-8);
@@ -388,7 +403,8 @@ mod tests {
 
     #[test]
     fn csv_parsing() {
-        let cps = parse_control_points("id,x,y,z,E,N,H\nA,1,2,3,500000,3400000,20\n# c\nB;0;0;0;1;2;3\n").unwrap();
+        let cps =
+            parse_control_points("id,x,y,z,E,N,H\nA,1,2,3,500000,3400000,20\n# c\nB;0;0;0;1;2;3\n").unwrap();
         assert_eq!(cps.len(), 2);
         assert_eq!(cps[1].world, [1.0, 2.0, 3.0]);
         let e = parse_control_points("A,1,2,x,4,5,6\n").unwrap_err().to_string();

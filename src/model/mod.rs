@@ -205,6 +205,13 @@ impl PolySolid {
                 continue;
             }
             let pts: Vec<[f64; 3]> = f.iter().map(|&i| self.vertices[i as usize]).collect();
+            if is_convex(&pts) {
+                // fan from the first vertex: exact for convex planar polygons, and cheap
+                for k in 1..f.len() - 1 {
+                    triangles.push([f[0], f[k], f[k + 1]]);
+                }
+                continue;
+            }
             for t in polygon::triangulate_planar(&pts)? {
                 triangles.push([f[t[0]], f[t[1]], f[t[2]]]);
             }
@@ -239,6 +246,23 @@ impl PolySolid {
         let c = centroid(&pts);
         pts.iter().map(|p| dot(sub(*p, c), n).abs()).fold(0.0, f64::max)
     }
+}
+
+/// True when a planar polygon turns the same way at every vertex (strictly convex, no collinear
+/// vertices), judged against its Newell normal.
+pub(crate) fn is_convex(pts: &[[f64; 3]]) -> bool {
+    let n = newell(pts);
+    let m = pts.len();
+    if m < 3 {
+        return false;
+    }
+    let scale = dot(n, n).sqrt();
+    (0..m).all(|i| {
+        let a = pts[i];
+        let b = pts[(i + 1) % m];
+        let c = pts[(i + 2) % m];
+        dot(cross(sub(b, a), sub(c, b)), n) > 1e-12 * scale.max(1e-300)
+    })
 }
 
 /// Newell's polygon normal: twice the area vector.

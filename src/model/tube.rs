@@ -1,4 +1,4 @@
-//! Cable tubes: a circle swept along the centreline (rings perpendicular to the averaged tangent,
+//! Cable tubes: a circle swept along the centreline (rings in the miter plane at each joint,
 //! parallel-transported so they do not twist), closed with flat end caps.
 
 use super::{cross, dot, normalize, sub, Mesh};
@@ -82,14 +82,28 @@ pub fn tube_mesh(centerline: &[[f64; 3]], radius: f64, opts: &TubeOptions) -> Me
         .unwrap_or_else(|| perpendicular(t));
         let v = cross(t, u);
         let c = centerline[i];
+        // At a joint the ring lies in the bisector (miter) plane: there the cylinder's section is an
+        // ellipse, stretched by 1/cos(half the bend) along the bend direction `w`. Without the
+        // stretch both neighbouring segments would taper towards the joint.
+        let (w, stretch) = if i > 0 && i < n - 1 {
+            let a = seg_t[i - 1];
+            let ct = dot(a, t).clamp(0.25, 1.0);
+            let proj = sub(a, [t[0] * dot(a, t), t[1] * dot(a, t), t[2] * dot(a, t)]);
+            match normalize(proj) {
+                Some(w) => (w, 1.0 / ct - 1.0),
+                None => ([0.0; 3], 0.0),
+            }
+        } else {
+            ([0.0; 3], 0.0)
+        };
         for j in 0..k {
             let a = std::f64::consts::TAU * j as f64 / k as f64;
             let (s, co) = a.sin_cos();
-            mesh.positions.push([
-                c[0] + radius * (co * u[0] + s * v[0]),
-                c[1] + radius * (co * u[1] + s * v[1]),
-                c[2] + radius * (co * u[2] + s * v[2]),
-            ]);
+            let mut d = [co * u[0] + s * v[0], co * u[1] + s * v[1], co * u[2] + s * v[2]];
+            let dw = dot(d, w) * stretch;
+            d = [d[0] + dw * w[0], d[1] + dw * w[1], d[2] + dw * w[2]];
+            mesh.positions
+                .push([c[0] + radius * d[0], c[1] + radius * d[1], c[2] + radius * d[2]]);
         }
     }
     let k32 = k as u32;

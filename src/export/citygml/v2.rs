@@ -5,6 +5,7 @@
 
 use super::{envelope, esc, escaped, num, pos, pos_list, surface_members, xs_date, CityGmlOptions};
 use crate::export::{Prepared, XmlIds};
+use rayon::prelude::*;
 use std::fmt::Write;
 
 const HEADER: &str = r#"<?xml version="1.0" encoding="UTF-8"?>
@@ -73,7 +74,7 @@ fn nearest_end(line: &[[f64; 3]], p: [f64; 3]) -> usize {
 }
 
 pub fn build(prep: &Prepared, opts: &CityGmlOptions) -> String {
-    let mut ids = XmlIds::default();
+    let ids = XmlIds;
     let mut out = String::with_capacity(8192 + prep.wells.len() * 12_000 + prep.cables.len() * 3000);
     out.push_str(HEADER);
     out.push_str("  <gml:name>");
@@ -113,7 +114,8 @@ pub fn build(prep: &Prepared, opts: &CityGmlOptions) -> String {
         ports_of[p.well].push(k);
     }
     let ind = "          ";
-    for (wi, w) in prep.wells.iter().enumerate() {
+    let chunks: Vec<String> = prep.wells.par_iter().enumerate().map(|(wi, w)| {
+        let mut out = String::with_capacity(16 * 1024);
         let wa = w.asset;
         let id = ids.get("W", &wa.id);
         let _ = writeln!(
@@ -226,9 +228,15 @@ pub fn build(prep: &Prepared, opts: &CityGmlOptions) -> String {
             "{ind}<utility:class codeSpace=\"http://www.citygml.org/ade/utility/0.9.9/ConnectionComponentValue\">manhole</utility:class>"
         );
         out.push_str("        </utility:ConnectionComponent>\n      </utility:networkFeature>\n");
+
+        out
+    }).collect();
+    for c in &chunks {
+        out.push_str(c);
     }
 
-    for c in &prep.cables {
+    let chunks: Vec<String> = prep.cables.par_iter().map(|c| {
+        let mut out = String::with_capacity(16 * 1024);
         let ca = c.asset;
         let id = ids.get("C", &ca.id);
         let _ = writeln!(
@@ -303,6 +311,11 @@ pub fn build(prep: &Prepared, opts: &CityGmlOptions) -> String {
             num(std::f64::consts::PI * ca.radius * ca.radius)
         );
         out.push_str("        </utility:Cable>\n      </utility:networkFeature>\n");
+
+        out
+    }).collect();
+    for c in &chunks {
+        out.push_str(c);
     }
 
     // the network graph

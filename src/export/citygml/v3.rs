@@ -5,6 +5,7 @@
 
 use super::{envelope, esc, escaped, num, pos, pos_list, surface_members, xs_date, CityGmlOptions};
 use crate::export::{Prepared, XmlIds};
+use rayon::prelude::*;
 use std::fmt::Write;
 
 const HEADER: &str = r#"<?xml version="1.0" encoding="UTF-8"?>
@@ -65,7 +66,7 @@ fn point(out: &mut String, id: &str, p: [f64; 3]) {
 }
 
 pub fn build(prep: &Prepared, opts: &CityGmlOptions) -> String {
-    let mut ids = XmlIds::default();
+    let ids = XmlIds;
     let mut out = String::with_capacity(8192 + prep.wells.len() * 12_000 + prep.cables.len() * 2000);
     out.push_str(HEADER);
     out.push_str("  <gml:name>");
@@ -81,7 +82,8 @@ pub fn build(prep: &Prepared, opts: &CityGmlOptions) -> String {
             ports_of_cable[c].push(k);
         }
     }
-    for (wi, w) in prep.wells.iter().enumerate() {
+    let chunks: Vec<String> = prep.wells.par_iter().enumerate().map(|(wi, w)| {
+        let mut out = String::with_capacity(16 * 1024);
         let wa = w.asset;
         let id = ids.get("W", &wa.id);
         let _ = writeln!(
@@ -151,9 +153,15 @@ pub fn build(prep: &Prepared, opts: &CityGmlOptions) -> String {
             "{IND}<con:function codeSpace=\"urn:wellbim:function\">manhole</con:function>"
         );
         out.push_str("    </con:OtherConstruction>\n  </cityObjectMember>\n");
+
+        out
+    }).collect();
+    for c in &chunks {
+        out.push_str(c);
     }
 
-    for (ci, c) in prep.cables.iter().enumerate() {
+    let chunks: Vec<String> = prep.cables.par_iter().enumerate().map(|(ci, c)| {
+        let mut out = String::with_capacity(16 * 1024);
         let ca = c.asset;
         let id = ids.get("C", &ca.id);
         let _ = writeln!(
@@ -197,6 +205,11 @@ pub fn build(prep: &Prepared, opts: &CityGmlOptions) -> String {
             "{IND}<gen:class codeSpace=\"urn:wellbim:class\">cable</gen:class>"
         );
         out.push_str("    </gen:GenericOccupiedSpace>\n  </cityObjectMember>\n");
+
+        out
+    }).collect();
+    for c in &chunks {
+        out.push_str(c);
     }
 
     // links by port

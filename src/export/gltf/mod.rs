@@ -14,6 +14,7 @@ use crate::model::tube::{tube_mesh, TubeOptions};
 use crate::model::{ChamberOptions, Mesh};
 use gltf_json as json;
 use json::validation::{Checked::Valid, USize64};
+use rayon::prelude::*;
 use serde_json::json as j;
 use std::path::Path;
 
@@ -299,6 +300,22 @@ fn tube_with_normals(line: &[[f64; 3]], radius: f64, segments: usize) -> (Mesh, 
     (out, normals)
 }
 
+/// Node anchor (glTF frame), f32 positions relative to it, normals, triangles.
+type MeshData = ([f64; 3], Vec<[f32; 3]>, Vec<[f32; 3]>, Vec<[u32; 3]>);
+
+fn vertex_data(o: [f64; 3], anchor: [f64; 3], m: &Mesh, normals: &[[f64; 3]]) -> MeshData {
+    let pos = m
+        .positions
+        .iter()
+        .map(|p| {
+            let g = to_gltf(o, *p);
+            f32v([g[0] - anchor[0], g[1] - anchor[1], g[2] - anchor[2]])
+        })
+        .collect();
+    let nor = normals.iter().map(|n| f32v([n[0], n[2], -n[1]])).collect();
+    (anchor, pos, nor, m.triangles.clone())
+}
+
 /// Builds the glTF document (buffer uri left empty, as for GLB).
 pub fn build(prep: &Prepared, opts: &GltfOptions) -> GltfDocument {
     let mut b = Builder {
@@ -345,6 +362,29 @@ pub fn build(prep: &Prepared, opts: &GltfOptions) -> GltfDocument {
         })
         .collect();
 
+    // vertex data on all cores, buffer layout in order afterwards (deterministic)
+    let well_meshes: Vec<MeshData> = prep
+        .wells
+        .par_iter()
+        .map(|w| {
+            let (lo, hi) = w.mesh.bounds().unwrap_or(([0.0; 3], [0.0; 3]));
+            let anchor = mm(to_gltf(
+                o,
+                [(lo[0] + hi[0]) / 2.0, (lo[1] + hi[1]) / 2.0, w.shape.floor],
+            ));
+            let (flat, normals) = w.mesh.flat_shaded();
+            vertex_data(o, anchor, &flat, &normals)
+        })
+        .collect();
+    let cable_meshes: Vec<MeshData> = prep
+        .cables
+        .par_iter()
+        .map(|c| {
+            let anchor = mm(to_gltf(o, c.line[0]));
+            let (m, normals) = tube_with_normals(&c.line, c.asset.radius, opts.tube_segments);
+            vertex_data(o, anchor, &m, &normals)
+        })
+        .collect();
     let mut children = Vec::new();
     let mut ports_of: Vec<Vec<usize>> = vec![Vec::new(); prep.wells.len()];
     for (k, p) in prep.ports.iter().enumerate() {
@@ -352,22 +392,9 @@ pub fn build(prep: &Prepared, opts: &GltfOptions) -> GltfDocument {
     }
     for (wi, w) in prep.wells.iter().enumerate() {
         let wa = w.asset;
-        let (lo, hi) = w.mesh.bounds().unwrap_or(([0.0; 3], [0.0; 3]));
-        let anchor = mm(to_gltf(
-            o,
-            [(lo[0] + hi[0]) / 2.0, (lo[1] + hi[1]) / 2.0, w.shape.floor],
-        ));
-        let (flat, normals) = w.mesh.flat_shaded();
-        let pos: Vec<[f32; 3]> = flat
-            .positions
-            .iter()
-            .map(|p| {
-                let g = to_gltf(o, *p);
-                f32v([g[0] - anchor[0], g[1] - anchor[1], g[2] - anchor[2]])
-            })
-            .collect();
-        let nor: Vec<[f32; 3]> = normals.iter().map(|n| f32v([n[0], n[2], -n[1]])).collect();
-        let mesh = b.mesh(&wa.id, &pos, &nor, &flat.triangles, chamber_mat);
+        let (anchor, pos, nor, tris) = &well_meshes[wi];
+        let anchor = *anchor;
+        let mesh = b.mesh(&wa.id, pos, nor, tris, chamber_mat);
         let mut port_nodes = Vec::new();
         for &k in &ports_of[wi] {
             let p = prep.ports[k].asset;
@@ -405,21 +432,12 @@ pub fn build(prep: &Prepared, opts: &GltfOptions) -> GltfDocument {
         }
         children.push(b.root.push(n));
     }
-    for c in &prep.cables {
+    for (ci, c) in prep.cables.iter().enumerate() {
         let ca = c.asset;
-        let anchor = mm(to_gltf(o, c.line[0]));
-        let (m, normals) = tube_with_normals(&c.line, ca.radius, opts.tube_segments);
-        let pos: Vec<[f32; 3]> = m
-            .positions
-            .iter()
-            .map(|p| {
-                let g = to_gltf(o, *p);
-                f32v([g[0] - anchor[0], g[1] - anchor[1], g[2] - anchor[2]])
-            })
-            .collect();
-        let nor: Vec<[f32; 3]> = normals.iter().map(|n| f32v([n[0], n[2], -n[1]])).collect();
+        let (anchor, pos, nor, tris) = &cable_meshes[ci];
+        let anchor = *anchor;
         let mat = c.run.map(|r| run_mats[r]).unwrap_or(free_mat);
-        let mesh = b.mesh(&ca.id, &pos, &nor, &m.triangles, mat);
+        let mesh = b.mesh(&ca.id, pos, nor, tris, mat);
         let n = node(
             &ca.id,
             Some(mesh),
