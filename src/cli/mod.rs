@@ -2,7 +2,15 @@
 //!
 //! Exit codes: 0 success, 2 bad input or usage, 1 internal error.
 
+mod demo;
+mod export;
+mod import;
+mod info;
+mod network;
 mod output;
+mod query;
+mod sample;
+mod show;
 
 use clap::{Parser, Subcommand};
 pub use output::Output;
@@ -35,7 +43,24 @@ struct Cli {
 }
 
 #[derive(Debug, Subcommand)]
-enum Command {}
+enum Command {
+    /// Run the whole job on built-in sample scans (start here).
+    Demo(demo::Args),
+    /// Show what a point-cloud file holds: format, points, bounds, attributes, scans, density.
+    Info(info::Args),
+    /// Generate realistic synthetic scans of cable wells with exact ground truth.
+    Sample(sample::SampleArgs),
+    /// Reconstruct, georeference and store scans in the asset database (GeoPackage).
+    Import(import::ImportArgs),
+    /// Find wells by location (R-tree), kind or id.
+    Query(query::QueryArgs),
+    /// Show one well with its cables, ports, links, runs and history.
+    Show(show::ShowArgs),
+    /// Links between wells and cable runs: link, unlink, trace, path, neighbours, runs, relink.
+    Network(network::NetworkArgs),
+    /// Write wells and cables from the database as IFC, CityGML and/or glTF.
+    Export(export::ExportArgs),
+}
 
 /// Parses the command line, runs the command and returns the process exit code.
 pub fn run() -> i32 {
@@ -48,7 +73,16 @@ pub fn run() -> i32 {
         }
     };
     let out = Output::new(&cli.global);
-    let result: anyhow::Result<()> = match cli.command {};
+    let result: anyhow::Result<()> = match cli.command {
+        Command::Demo(a) => demo::run(a, &out),
+        Command::Info(a) => info::run(a, &out),
+        Command::Sample(a) => sample::run(a, &out),
+        Command::Import(a) => import::run(a, &out),
+        Command::Query(a) => query::run(a, &out),
+        Command::Show(a) => show::run(a, &out),
+        Command::Network(a) => network::run(a, &out),
+        Command::Export(a) => export::run(a, &out),
+    };
     match result {
         Ok(()) => 0,
         Err(e) => out.fail(&e),
