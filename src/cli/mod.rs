@@ -5,6 +5,8 @@
 mod demo;
 mod import;
 mod eval;
+mod export;
+mod import;
 mod info;
 mod network;
 mod output;
@@ -63,6 +65,8 @@ enum Command {
     Reconstruct(reconstruct::Args),
     /// Reconstruct every scan with ground truth in a directory and print the accuracy table.
     Eval(eval::Args),
+    /// Write wells and cables from the database as IFC, CityGML and/or glTF.
+    Export(export::ExportArgs),
 }
 
 /// Parses the command line, runs the command and returns the process exit code.
@@ -86,6 +90,7 @@ pub fn run() -> i32 {
         Command::Network(a) => network::run(a, &out),
         Command::Reconstruct(a) => reconstruct::run(a, &out),
         Command::Eval(a) => eval::run(a, &out),
+        Command::Export(a) => export::run(a, &out),
     };
     match result {
         Ok(()) => 0,
