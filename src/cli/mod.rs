@@ -3,7 +3,6 @@
 //! Exit codes: 0 success, 2 bad input or usage, 1 internal error.
 
 mod demo;
-mod import;
 mod eval;
 mod export;
 mod import;
