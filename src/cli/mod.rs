@@ -2,10 +2,13 @@
 //!
 //! Exit codes: 0 success, 2 bad input or usage, 1 internal error.
 
+mod demo;
 mod import;
+mod info;
 mod network;
 mod output;
 mod query;
+mod sample;
 mod show;
 
 use clap::{Parser, Subcommand};
@@ -40,6 +43,12 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
+    /// Run the whole job on built-in sample scans (start here).
+    Demo(demo::Args),
+    /// Show what a point-cloud file holds: format, points, bounds, attributes, scans, density.
+    Info(info::Args),
+    /// Generate realistic synthetic scans of cable wells with exact ground truth.
+    Sample(sample::SampleArgs),
     /// Reconstruct, georeference and store scans in the asset database (GeoPackage).
     Import(import::ImportArgs),
     /// Find wells by location (R-tree), kind or id.
@@ -62,6 +71,9 @@ pub fn run() -> i32 {
     };
     let out = Output::new(&cli.global);
     let result: anyhow::Result<()> = match cli.command {
+        Command::Demo(a) => demo::run(a, &out),
+        Command::Info(a) => info::run(a, &out),
+        Command::Sample(a) => sample::run(a, &out),
         Command::Import(a) => import::run(a, &out),
         Command::Query(a) => query::run(a, &out),
         Command::Show(a) => show::run(a, &out),
