@@ -116,6 +116,9 @@ fn design_quarters(kind: WellKind) -> &'static [usize] {
 /// Duct-bank slots: (lateral offset m, extra height m).
 const SLOTS: [(f64, f64); 5] = [(-0.25, 0.0), (0.05, 0.3), (0.28, 0.0), (-0.12, 0.55), (0.2, 0.6)];
 
+/// A run's pass through a well: entry and exit quarter, lateral entry/exit, height entry/exit, run.
+type Pass = (usize, usize, f64, f64, f64, f64, usize);
+
 struct Node {
     cell: (i32, i32),
     /// Quarter directions with a street edge.
@@ -177,7 +180,7 @@ pub fn generate_network(opts: &NetworkOptions) -> Result<Network> {
         n.edges.sort_unstable();
         if n.edges.len() == 1 {
             let e = n.edges[0];
-            let mut options = vec![(e + 2) % 4, (e + 1) % 4, (e + 3) % 4];
+            let mut options = [(e + 2) % 4, (e + 1) % 4, (e + 3) % 4];
             if rng.chance(0.5) {
                 options.swap(0, 1 + rng.below(2));
             }
@@ -238,7 +241,7 @@ pub fn generate_network(opts: &NetworkOptions) -> Result<Network> {
         .collect();
     // 4. runs: walks from a stub through the tree to a stub
     // per node: list of (entry quarter, exit quarter, lateral entry, lateral exit, height entry, height exit, run index)
-    let mut passes: Vec<Vec<(usize, usize, f64, f64, f64, f64, usize)>> = vec![Vec::new(); nodes.len()];
+    let mut passes: Vec<Vec<Pass>> = vec![Vec::new(); nodes.len()];
     let mut edge_use: HashMap<(usize, usize), usize> = HashMap::new(); // (node, quarter) -> slots used
     let leaves: Vec<usize> = (0..nodes.len()).filter(|&i| !nodes[i].stubs.is_empty()).collect();
     let n_runs = (nodes.len() / 2 + 2).min(3 * leaves.len());
