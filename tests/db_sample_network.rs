@@ -81,7 +81,7 @@ fn reconstruction_from_truth(t: &Truth) -> Reconstruction {
 }
 
 #[test]
-#[ignore = "known failing: generated duct truth and found links disagree on some streets (generator-side, under investigation); footprint check passes"]
+#[ignore = "known failing: on generator networks some true ducts are missed (seed 1: 18 true, 7 found, 0 false); under investigation"]
 fn sample_network_links_and_runs_match_truth() {
     let mut total = (0usize, 0usize);
     for (seed, wells) in [(1u64, 8usize), (2, 10)] {
@@ -158,6 +158,45 @@ fn sample_network_links_and_runs_match_truth() {
                 )
             })
             .collect();
+        // diagnostic: how far apart are the true duct ends in the cross-section (truth poses)?
+        for l in &net.truth.links {
+            let end_world = |well: &str, cable: &str, e: usize| {
+                let w = net.wells.iter().find(|w| w.id == well).unwrap();
+                let c = w.sample.truth.cables.iter().find(|c| c.id == cable).unwrap();
+                let p = if e == 0 {
+                    c.centerline[0]
+                } else {
+                    c.centerline[c.centerline.len() - 1]
+                };
+                net.truth
+                    .wells
+                    .iter()
+                    .find(|x| x.id == well)
+                    .unwrap()
+                    .scan_to_world
+                    .apply_point(p)
+            };
+            let p = end_world(&l.well_a, &l.cable_a, l.end_a);
+            let q = end_world(&l.well_b, &l.cable_b, l.end_b);
+            let pa = a
+                .ports
+                .iter()
+                .find(|x| x.id == port(&l.well_a, &l.cable_a, l.end_a))
+                .unwrap();
+            let d = [q[0] - p[0], q[1] - p[1]];
+            let dist = (d[0] * d[0] + d[1] * d[1]).sqrt();
+            let lat = (d[0] * pa.direction[1] - d[1] * pa.direction[0]).abs();
+            println!(
+                "truth duct {}/{} -> {}/{}: {:.2} m, lateral miss {:.3} m, dH {:.3} m",
+                l.well_a,
+                l.cable_a,
+                l.well_b,
+                l.cable_b,
+                dist,
+                lat,
+                q[2] - p[2]
+            );
+        }
         let found: BTreeSet<(String, String)> = a
             .links
             .iter()

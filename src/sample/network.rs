@@ -246,7 +246,10 @@ pub fn generate_network(opts: &NetworkOptions) -> Result<Network> {
     let leaves: Vec<usize> = (0..nodes.len()).filter(|&i| !nodes[i].stubs.is_empty()).collect();
     let n_runs = (nodes.len() / 2 + 2).min(3 * leaves.len());
     let mut runs_nodes: Vec<Vec<usize>> = Vec::new();
+    // one cable per run: the same radius in every well it passes
+    let mut run_radius: Vec<f64> = Vec::new();
     for _ in 0..n_runs {
+        run_radius.push(rng.range(0.02, 0.045));
         let start = leaves[rng.below(leaves.len())];
         let mut entry = nodes[start].stubs[0];
         let mut cur = start;
