@@ -54,6 +54,10 @@ pub struct SampleArgs {
     /// Output directory (created if missing).
     #[arg(short = 'o', long = "out")]
     out: PathBuf,
+    /// A street network of N wells of mixed kinds with cable runs through several wells: each
+    /// well's scan in its own frame, W-NNN.control.csv (EPSG:4547) and network.json (the truth).
+    #[arg(long, value_name = "N", conflicts_with_all = ["kind", "all"])]
+    network: Option<usize>,
 }
 
 fn parse_kind(s: &str) -> Result<WellKind, String> {
@@ -84,6 +88,9 @@ struct Report {
 }
 
 pub fn run(args: SampleArgs, out: &Output) -> anyhow::Result<()> {
+    if let Some(n) = args.network {
+        return run_network(&args, n, out);
+    }
     let kinds: Vec<WellKind> = if args.all {
         WellKind::SAMPLE_KINDS.to_vec()
     } else if args.kind.is_empty() {
@@ -163,5 +170,50 @@ pub fn run(args: SampleArgs, out: &Output) -> anyhow::Result<()> {
             }
         }
         t
+    })
+}
+
+fn run_network(args: &SampleArgs, n: usize, out: &Output) -> anyhow::Result<()> {
+    use wellbim::sample::network::{generate_network, write_network, NetworkOptions};
+    let format = Format::from_name(&args.format)?;
+    let defects = if args.clean {
+        Defects::none()
+    } else {
+        Defects::default()
+    };
+    let opts = NetworkOptions {
+        wells: n,
+        seed: args.seed,
+        sample: SampleOptions {
+            points: args.points,
+            noise: args.noise,
+            stations: args.stations,
+            defects,
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    out.note(&format!("generating a network of {n} wells ..."));
+    let net = generate_network(&opts)?;
+    let files = write_network(&args.out, &net, format)?;
+    out.emit(&net.truth, || {
+        let mut s = format!(
+            "{} wells, {} runs, {} ducts (EPSG:{}) in {}\n",
+            net.truth.wells.len(),
+            net.truth.runs.len(),
+            net.truth.links.len(),
+            net.truth.epsg,
+            args.out.display()
+        );
+        for w in &net.truth.wells {
+            s.push_str(&format!(
+                "  {} {:<8} floor H {:.2}\n",
+                w.id,
+                w.kind.as_str(),
+                w.floor_elevation
+            ));
+        }
+        s.push_str(&format!("{} files written\n", files.len()));
+        s
     })
 }

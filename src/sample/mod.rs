@@ -9,6 +9,7 @@
 
 pub mod design;
 mod geom;
+pub mod network;
 mod outline;
 mod path;
 mod scan;
@@ -93,6 +94,9 @@ pub struct SampleOptions {
     pub defects: Defects,
     /// Lowest elevation the scanner measures (degrees; −60 like most phase scanners).
     pub min_elevation_deg: f64,
+    /// Cables through prescribed ducts instead of the seed's own (street networks, see
+    /// `sample::network`); `None` keeps the generator's cables.
+    pub cables: Option<Vec<design::CableSpec>>,
 }
 
 impl Default for SampleOptions {
@@ -105,6 +109,7 @@ impl Default for SampleOptions {
             stations: None,
             defects: Defects::default(),
             min_elevation_deg: -60.0,
+            cables: None,
         }
     }
 }
@@ -116,6 +121,9 @@ pub struct Sample {
     /// `instance` (cable index or −1).
     pub cloud: PointCloud,
     pub truth: Truth,
+    /// With `SampleOptions::cables`: per requested cable, its index in `truth.cables` (None when it
+    /// did not fit the chamber). Empty otherwise.
+    pub fixed_cables: Vec<Option<usize>>,
 }
 
 /// The file stem of a sample, e.g. `tee-s7`.
@@ -256,7 +264,11 @@ impl Frame {
 /// number of threads).
 pub fn generate(opts: &SampleOptions) -> Result<Sample> {
     check(opts)?;
-    let d = design::design(opts.kind, opts.seed, opts.stations)?;
+    let mut d = design::design(opts.kind, opts.seed, opts.stations)?;
+    let fixed_cables = match &opts.cables {
+        Some(specs) => design::place_fixed_cables(&mut d, specs, opts.seed),
+        None => Vec::new(),
+    };
     let scene = build_scene(&d, &opts.defects);
     let cfg = scan::ScanConfig {
         noise: opts.noise,
@@ -367,7 +379,11 @@ pub fn generate(opts: &SampleOptions) -> Result<Sample> {
         points: total,
         label_counts: counts,
     };
-    Ok(Sample { cloud, truth })
+    Ok(Sample {
+        cloud,
+        truth,
+        fixed_cables,
+    })
 }
 
 /// Writes `DIR/NAME.<ext>` (the scan, in `format`) and `DIR/NAME.truth.json`, creating `dir` if
