@@ -53,5 +53,37 @@ fn bench_outliers(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench_outliers);
+fn bench_chamber(c: &mut Criterion) {
+    use wellbim::pipeline::{reconstruct, ReconstructOptions, Source};
+    use wellbim::sample::{generate, SampleOptions};
+    let mut g = c.benchmark_group("chamber");
+    g.sample_size(10).measurement_time(Duration::from_secs(8));
+    for kind in [wellbim::WellKind::Tee, wellbim::WellKind::Cross] {
+        let s = generate(&SampleOptions {
+            kind,
+            seed: 1,
+            points: 60_000,
+            ..Default::default()
+        })
+        .unwrap();
+        let opts = ReconstructOptions::chamber_only();
+        g.bench_function(format!("pipeline_60k_{kind}"), |b| {
+            b.iter_batched(
+                || s.cloud.clone(),
+                |cloud| {
+                    let src = Source {
+                        path: String::new(),
+                        points: cloud.len(),
+                        sha256: String::new(),
+                    };
+                    black_box(reconstruct(&cloud, src, &opts, &wellbim::Progress::hidden()).unwrap())
+                },
+                criterion::BatchSize::LargeInput,
+            )
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench_outliers, bench_chamber);
 criterion_main!(benches);

@@ -73,28 +73,28 @@ impl Metrics {
         if !self.kind_ok {
             f.push(format!("kind {} (truth {})", self.kind, self.kind_truth));
         }
-        if !(self.iou >= t.min_iou) {
+        if self.iou.is_nan() || self.iou < t.min_iou {
             f.push(format!("IoU {:.4} < {}", self.iou, t.min_iou));
         }
-        if !(self.hausdorff <= t.max_hausdorff) {
+        if self.hausdorff.is_nan() || self.hausdorff > t.max_hausdorff {
             f.push(format!("Hausdorff {:.3} m > {}", self.hausdorff, t.max_hausdorff));
         }
-        if !(self.vertices_within >= t.min_vertices_within) {
+        if self.vertices_within.is_nan() || self.vertices_within < t.min_vertices_within {
             f.push(format!(
                 "vertices within 3 cm {:.1} %",
                 100.0 * self.vertices_within
             ));
         }
-        if !(self.outline_within >= t.min_outline_within) {
+        if self.outline_within.is_nan() || self.outline_within < t.min_outline_within {
             f.push(format!(
                 "outline within 3 cm {:.1} %",
                 100.0 * self.outline_within
             ));
         }
-        if !(self.height_error <= t.max_height_error) {
+        if self.height_error.is_nan() || self.height_error > t.max_height_error {
             f.push(format!("height error {:.4} m", self.height_error));
         }
-        if !(self.floor_error <= t.max_floor_error) {
+        if self.floor_error.is_nan() || self.floor_error > t.max_floor_error {
             f.push(format!("floor error {:.4} m", self.floor_error));
         }
         f

@@ -30,7 +30,7 @@ impl PointGrid {
     /// `None` when the grid would need more than 2^21 cells along an axis (cell too small for the
     /// extent) or there are no points.
     pub fn new(positions: &[[f64; 3]], cell: f64) -> Option<PointGrid> {
-        if positions.is_empty() || !(cell > 0.0) || positions.len() > u32::MAX as usize {
+        if positions.is_empty() || cell.is_nan() || cell <= 0.0 || positions.len() > u32::MAX as usize {
             return None;
         }
         let mut lo = positions[0];

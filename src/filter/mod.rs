@@ -11,7 +11,7 @@
 
 #![allow(clippy::needless_range_loop)] // small fixed-size coordinate loops read best indexed
 
-mod grid;
+pub(crate) mod grid;
 mod outlier;
 mod voxel;
 

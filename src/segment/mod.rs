@@ -207,7 +207,7 @@ pub fn segment(cloud: &PointCloud, down: &Downsampled, opts: &SegmentOptions) ->
 
     // 1. Normals.
     let t0 = Instant::now();
-    let normals = estimate_normals(&down.cloud, opts.normal_k);
+    let normals = estimate_normals(&down.cloud, opts.normal_k, 2.0 * down.leaf);
     let cos_h = opts.horizontal_angle.cos();
     let sin_v = opts.vertical_angle.sin();
     let horizontal: Vec<usize> = (0..pts.len())
