@@ -108,8 +108,8 @@ impl Default for SegmentOptions {
             min_height: 0.5,
             surface_band: 0.02,
             wall_cell: None,
-            wall_bins: 48,
-            wall_coverage: 0.45,
+            wall_bins: 24,
+            wall_coverage: 0.35,
             wall_weak_coverage: 0.12,
             wall_min_extent: 0.4,
             max_wall_planes: 16,
@@ -207,7 +207,7 @@ pub fn segment(cloud: &PointCloud, down: &Downsampled, opts: &SegmentOptions) ->
 
     // 1. Normals.
     let t0 = Instant::now();
-    let normals = estimate_normals(&down.cloud, opts.normal_k);
+    let normals = estimate_normals(&down.cloud, opts.normal_k, 2.0 * down.leaf);
     let cos_h = opts.horizontal_angle.cos();
     let sin_v = opts.vertical_angle.sin();
     let horizontal: Vec<usize> = (0..pts.len())
