@@ -174,14 +174,8 @@ fn reconstruct(p: &Path, progress: &wellbim::Progress) -> wellbim::Result<Recons
 }
 
 /// Runs the reconstruction pipeline on a raw scan.
-fn reconstruct_scan(p: &Path, _progress: &wellbim::Progress) -> wellbim::Result<Reconstruction> {
-    // The pipeline (`wellbim::pipeline::reconstruct_file`) is not in this branch yet; until it is
-    // merged, raw scans are refused with a clear message and reconstruction JSON files work.
-    Err(wellbim::Error::Stage {
-        path: Some(p.to_path_buf()),
-        stage: "reconstruct",
-        msg: "this build has no reconstruction pipeline yet; import a reconstruction JSON (wellbim reconstruct --json)".into(),
-    })
+fn reconstruct_scan(p: &Path, progress: &wellbim::Progress) -> wellbim::Result<Reconstruction> {
+    wellbim::pipeline::reconstruct_file(p, &wellbim::pipeline::ReconstructOptions::default(), progress)
 }
 
 pub fn run(args: ImportArgs, out: &Output) -> Result<()> {
