@@ -48,14 +48,28 @@ fn all_cases() -> Vec<Metrics> {
 fn heights_floor_and_neck_within_1_cm() {
     let rows = all_cases();
     for m in &rows {
-        assert!(m.height_error <= 0.01, "{}: height error {:.4} m", m.name, m.height_error);
-        assert!(m.floor_error <= 0.01, "{}: floor error {:.4} m", m.name, m.floor_error);
+        assert!(
+            m.height_error <= 0.01,
+            "{}: height error {:.4} m",
+            m.name,
+            m.height_error
+        );
+        assert!(
+            m.floor_error <= 0.01,
+            "{}: floor error {:.4} m",
+            m.name,
+            m.floor_error
+        );
         if let Some(e) = m.neck_center_error {
             assert!(e <= 0.02, "{}: neck centre off by {e:.3} m", m.name);
         }
     }
     let necks = rows.iter().filter(|m| m.neck_center_error.is_some()).count();
-    assert!(necks * 4 >= rows.len() * 3, "neck found in only {necks} of {} scans", rows.len());
+    assert!(
+        necks * 4 >= rows.len() * 3,
+        "neck found in only {necks} of {} scans",
+        rows.len()
+    );
 }
 
 /// The full issue-3 contour targets. Not met yet (see docs/accuracy.md): run with `--ignored`.

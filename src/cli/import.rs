@@ -426,8 +426,7 @@ pub fn run(args: ImportArgs, out: &Output) -> Result<()> {
         if let Some(last) = summary
             .wells
             .iter()
-            .filter(|w| w.action != ImportAction::Unchanged)
-            .next_back()
+            .rfind(|w| w.action != ImportAction::Unchanged)
         {
             s.push_str(&format!(
                 "network: {} links, {} cable runs\n",

@@ -31,8 +31,10 @@ pub struct Args {
 }
 
 pub fn run(args: Args, out: &Output) -> anyhow::Result<()> {
-    let mut opts = ReconstructOptions::default();
-    opts.run_cables = !args.no_cables;
+    let opts = ReconstructOptions {
+        run_cables: !args.no_cables,
+        ..Default::default()
+    };
     let d = reconstruct_file_detailed(&args.scan, &opts, &out.progress())?;
     let rec = &d.reconstruction;
     if let Some(path) = &args.out {
