@@ -2,7 +2,10 @@
 //! ground truth. Everything goes into one output directory (default `demo-out/`).
 
 use crate::error::{Error, Result};
+use crate::eval::{self, cables::CableMetrics, Metrics};
 use crate::io::{self, Format, ReadOptions};
+use crate::pipeline::{self, types::Reconstruction, ReconstructOptions};
+use crate::sample::truth::Truth;
 use crate::progress::Progress;
 use crate::sample::{self, SampleOptions};
 use crate::types::WellKind;
@@ -38,6 +41,14 @@ pub struct DemoScan {
     pub scan: PathBuf,
     pub truth: PathBuf,
     pub info: io::Info,
+    /// The reconstruction JSON written next to the scan.
+    pub reconstruction: PathBuf,
+    /// Chamber accuracy against the truth.
+    pub chamber: Metrics,
+    /// Cable accuracy against the truth.
+    pub cables: CableMetrics,
+    /// Issue targets this scan misses (empty when all are met).
+    pub misses: Vec<String>,
 }
 
 #[derive(Debug, Serialize)]
@@ -64,18 +75,45 @@ pub fn run(opts: &DemoOptions, progress: &Progress) -> Result<DemoReport> {
         let scan = pick(&files, "ply")?;
         let truth = pick(&files, "json")?;
         let info = io::info(&scan, &ReadOptions::default())?;
+        let name = sample::sample_name(&so);
+        let rec = pipeline::reconstruct_file(&scan, &ReconstructOptions::default(), &Progress::hidden())?;
+        let reconstruction = samples_dir.join(format!("{name}.reconstruction.json"));
+        write_json(&reconstruction, &rec)?;
+        let (chamber, cables, misses) = score(&name, &rec, &s.truth);
         scans.push(DemoScan {
-            name: sample::sample_name(&so),
+            name,
             kind,
             scan,
             truth,
             info,
+            reconstruction,
+            chamber,
+            cables,
+            misses,
         });
         stage.inc(1);
     }
     Ok(DemoReport {
         out: opts.out.clone(),
         scans,
+    })
+}
+
+/// Chamber and cable metrics of a reconstruction against its truth, and the targets it misses.
+fn score(name: &str, rec: &Reconstruction, truth: &Truth) -> (Metrics, CableMetrics, Vec<String>) {
+    let m = eval::evaluate(name, rec, truth);
+    let c = eval::cables::cable_metrics(&rec.cables, &truth.cables);
+    let mut misses = m.failures(&eval::Targets::default());
+    if c.found_count != c.true_count {
+        misses.push(format!("cables found {} of {}", c.found_count, c.true_count));
+    }
+    (m, c, misses)
+}
+
+fn write_json<T: Serialize>(path: &Path, value: &T) -> Result<()> {
+    crate::io::atomic::write_atomic(path, |w| {
+        serde_json::to_writer_pretty(&mut *w, value)
+            .map_err(|e| Error::Internal(format!("JSON encoding of {}: {e}", path.display())))
     })
 }
 
@@ -104,6 +142,33 @@ pub fn summary(r: &DemoReport) -> String {
             size[2],
             rel(&d.scan, &r.out)
         ));
+    }
+    s.push_str("\nReconstruction against the ground truth:\n");
+    s.push_str(&format!(
+        "  {:<14} {:<22} {:>7} {:>10} {:>9} {:>13}\n",
+        "scan", "kind (truth)", "IoU", "Hausdorff", "height", "cables"
+    ));
+    for d in &r.scans {
+        let m = &d.chamber;
+        s.push_str(&format!(
+            "  {:<14} {:<22} {:>7.4} {:>8.1}cm {:>7.1}mm {:>6} of {:<3}\n",
+            d.name,
+            format!("{} ({})", m.kind, m.kind_truth),
+            m.iou,
+            m.hausdorff * 100.0,
+            m.height_error * 1000.0,
+            d.cables.found_count,
+            d.cables.true_count
+        ));
+    }
+    let missing: Vec<&DemoScan> = r.scans.iter().filter(|d| !d.misses.is_empty()).collect();
+    if missing.is_empty() {
+        s.push_str("  every scan meets the accuracy targets\n");
+    } else {
+        s.push_str(&format!("  {} of {} scans miss a target:\n", missing.len(), r.scans.len()));
+        for d in missing {
+            s.push_str(&format!("    {}: {}\n", d.name, d.misses.join("; ")));
+        }
     }
     s
 }
