@@ -1,12 +1,14 @@
 //! `wellbim demo`: the main job on built-in sample scans, end to end, with a report against the
 //! ground truth. Everything goes into one output directory (default `demo-out/`).
 
+use crate::db::ImportReport;
 use crate::error::{Error, Result};
 use crate::eval::{self, cables::CableMetrics, Metrics};
+use crate::export::ExportStats;
 use crate::io::{self, Format, ReadOptions};
 use crate::pipeline::{self, types::Reconstruction, ReconstructOptions};
-use crate::sample::truth::Truth;
 use crate::progress::Progress;
+use crate::sample::truth::Truth;
 use crate::sample::{self, SampleOptions};
 use crate::types::WellKind;
 use serde::Serialize;
@@ -21,6 +23,8 @@ pub struct DemoOptions {
     pub seed: u64,
     /// Points per sample scan.
     pub points: usize,
+    /// Wells in the demo street network (0 to skip the network part).
+    pub network_wells: usize,
 }
 
 impl Default for DemoOptions {
@@ -29,6 +33,7 @@ impl Default for DemoOptions {
             out: PathBuf::from("demo-out"),
             seed: 1,
             points: 60_000,
+            network_wells: 4,
         }
     }
 }
@@ -51,10 +56,27 @@ pub struct DemoScan {
     pub misses: Vec<String>,
 }
 
+/// The street-network part: scans imported into a GeoPackage, then exported.
+#[derive(Debug, Serialize)]
+pub struct DemoNetwork {
+    pub db: PathBuf,
+    pub wells: usize,
+    pub imported: Vec<ImportReport>,
+    /// Wells whose scan could not be imported, with the reason.
+    pub failed: Vec<(String, String)>,
+    pub true_links: usize,
+    pub true_runs: usize,
+    pub found_links: usize,
+    pub found_runs: usize,
+    /// Each export with its statistics, or why it could not be written.
+    pub exports: Vec<(PathBuf, std::result::Result<ExportStats, String>)>,
+}
+
 #[derive(Debug, Serialize)]
 pub struct DemoReport {
     pub out: PathBuf,
     pub scans: Vec<DemoScan>,
+    pub network: Option<DemoNetwork>,
 }
 
 /// Runs the demo: writes the samples into `out/samples/` and reads each back.
@@ -93,9 +115,110 @@ pub fn run(opts: &DemoOptions, progress: &Progress) -> Result<DemoReport> {
         });
         stage.inc(1);
     }
+    drop(stage);
+    let network = if opts.network_wells >= 2 {
+        Some(network(opts, progress)?)
+    } else {
+        None
+    };
     Ok(DemoReport {
         out: opts.out.clone(),
         scans,
+        network,
+    })
+}
+
+/// Generates a street network, imports every well (reconstructed from its scan, georeferenced by
+/// its control points) into `out/city.gpkg`, and exports the database to IFC, CityGML and glTF.
+fn network(opts: &DemoOptions, progress: &Progress) -> Result<DemoNetwork> {
+    use crate::db::{Database, Georef, Selection, WellInput};
+    use crate::export::{citygml, gltf, ifc};
+    use crate::georef::{fit_control_points, Crs, FitOptions};
+    use crate::sample::network::{generate_network, write_network, NetworkOptions};
+    use rayon::prelude::*;
+
+    let dir = opts.out.join("network");
+    std::fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
+    let no = NetworkOptions {
+        wells: opts.network_wells,
+        seed: opts.seed,
+        ..Default::default()
+    };
+    let net = generate_network(&no)?;
+    write_network(&dir, &net, Format::Ply)?;
+    let crs = Crs::from_epsg(no.epsg)?;
+    let stage = progress.stage("network", net.wells.len() as u64);
+    let prepared: Vec<(String, Result<WellInput>)> = net
+        .wells
+        .par_iter()
+        .map(|w| {
+            let scan = dir.join(format!("{}.ply", w.id));
+            let r = (|| {
+                let rec =
+                    pipeline::reconstruct_file(&scan, &ReconstructOptions::default(), &Progress::hidden())?;
+                let fit = fit_control_points(&w.control_points, &FitOptions::default())?;
+                Ok(WellInput {
+                    id: w.id.clone(),
+                    reconstruction: rec,
+                    crs: crs.clone(),
+                    georef: Georef {
+                        method: "control-points".into(),
+                        transform: fit.transform,
+                        rms: Some(fit.rms),
+                        residuals: fit.residuals,
+                    },
+                    surveyed: crate::db::today(),
+                    source_file: scan.display().to_string(),
+                    attrs: Default::default(),
+                    params: serde_json::json!({"pipeline": "default", "demo": true}),
+                })
+            })();
+            stage.inc(1);
+            (w.id.clone(), r)
+        })
+        .collect();
+    drop(stage);
+    let db_path = opts.out.join("city.gpkg");
+    // A fresh database each run, so the demo's numbers are its own.
+    for ext in ["", "-wal", "-shm"] {
+        let p = PathBuf::from(format!("{}{ext}", db_path.display()));
+        if p.exists() {
+            std::fs::remove_file(&p).map_err(|e| Error::io(&p, e))?;
+        }
+    }
+    let mut db = Database::open(&db_path)?;
+    let mut inputs = Vec::new();
+    let mut failed = Vec::new();
+    for (id, r) in prepared {
+        match r {
+            Ok(i) => inputs.push(i),
+            Err(e) => failed.push((id, e.to_string())),
+        }
+    }
+    let imported = db.import_batch(&inputs)?;
+    let assets = db.load_assets(&Selection::default())?;
+    let mut exports = Vec::new();
+    if !assets.wells.is_empty() {
+        let p = opts.out.join("city.ifc");
+        let r = ifc::write(&p, &assets, &ifc::IfcOptions::default());
+        exports.push((p, r.map_err(|e| e.to_string())));
+        let p = opts.out.join("city.gml");
+        let r = citygml::write(&p, &assets, &citygml::CityGmlOptions::default());
+        exports.push((p, r.map_err(|e| e.to_string())));
+        let p = opts.out.join("city.glb");
+        let r = gltf::write(&p, &assets, &gltf::GltfOptions::default());
+        exports.push((p, r.map_err(|e| e.to_string())));
+    }
+    Ok(DemoNetwork {
+        db: db_path,
+        wells: net.wells.len(),
+        imported,
+        failed,
+        true_links: net.truth.links.len(),
+        true_runs: net.truth.runs.len(),
+        found_links: assets.links.len(),
+        found_runs: assets.runs.len(),
+        exports,
     })
 }
 
@@ -165,9 +288,44 @@ pub fn summary(r: &DemoReport) -> String {
     if missing.is_empty() {
         s.push_str("  every scan meets the accuracy targets\n");
     } else {
-        s.push_str(&format!("  {} of {} scans miss a target:\n", missing.len(), r.scans.len()));
+        s.push_str(&format!(
+            "  {} of {} scans miss a target:\n",
+            missing.len(),
+            r.scans.len()
+        ));
         for d in missing {
             s.push_str(&format!("    {}: {}\n", d.name, d.misses.join("; ")));
+        }
+    }
+    if let Some(n) = &r.network {
+        s.push_str(&format!(
+            "\nStreet network of {} wells → {}:\n  imported {} wells ({} cables, {} ports); {} failed\n",
+            n.wells,
+            rel(&n.db, &r.out),
+            n.imported.len(),
+            n.imported.iter().map(|i| i.cables).sum::<usize>(),
+            n.imported.iter().map(|i| i.ports).sum::<usize>(),
+            n.failed.len()
+        ));
+        for (id, e) in &n.failed {
+            s.push_str(&format!("    {id}: {e}\n"));
+        }
+        s.push_str(&format!(
+            "  links found {} (truth {}), cable runs found {} (truth {})\n",
+            n.found_links, n.true_links, n.found_runs, n.true_runs
+        ));
+        for (p, st) in &n.exports {
+            match st {
+                Ok(st) => s.push_str(&format!(
+                    "  exported {:<8} {} ({} wells, {} cables, {} ports)\n",
+                    st.format,
+                    rel(p, &r.out),
+                    st.wells,
+                    st.cables,
+                    st.ports
+                )),
+                Err(e) => s.push_str(&format!("  export {} failed: {e}\n", rel(p, &r.out))),
+            }
         }
     }
     s

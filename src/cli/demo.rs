@@ -10,7 +10,9 @@ use wellbim::demo::{self, DemoOptions};
     wellbim demo -o /tmp/demo --seed 7\n  \
     wellbim demo --json > demo.json   # the report for machines\n\n\
     Generates one synthetic scan per well kind (with exact ground truth), reads each back and runs\n\
-    the whole job on them; the summary compares what was found with the truth.")]
+    the whole job on them; the summary compares what was found with the truth. Then a small street\n\
+    network of wells is scanned, imported into demo-out/city.gpkg (georeferenced by control points,\n\
+    EPSG:4547) and exported to city.ifc, city.gml and city.glb.")]
 pub struct Args {
     /// Output directory.
     #[arg(short = 'o', long = "out", default_value = "demo-out")]
@@ -21,6 +23,9 @@ pub struct Args {
     /// Points per sample scan.
     #[arg(long, default_value_t = 60_000)]
     points: usize,
+    /// Wells in the demo street network (0 skips the network, database and export part).
+    #[arg(long, default_value_t = 4)]
+    network: usize,
 }
 
 pub fn run(a: Args, out: &Output) -> anyhow::Result<()> {
@@ -28,6 +33,7 @@ pub fn run(a: Args, out: &Output) -> anyhow::Result<()> {
         out: a.out,
         seed: a.seed,
         points: a.points,
+        network_wells: a.network,
     };
     let report = demo::run(&opts, &out.progress())?;
     out.emit(&report, || demo::summary(&report))

@@ -635,6 +635,58 @@ fn sample(segs: &[Segment]) -> Vec<[f64; 2]> {
     out
 }
 
+/// Cuts a closed ring at every vertex it passes twice (an alpha-shape outline pinches where two
+/// parts of the shape touch at one Delaunay vertex) and keeps the loop of largest signed area.
+fn largest_loop(ring: &[[f64; 2]]) -> Vec<[f64; 2]> {
+    let mut loops: Vec<Vec<[f64; 2]>> = Vec::new();
+    let mut stack: Vec<[f64; 2]> = Vec::new();
+    for &p in ring.iter().chain(std::iter::once(&ring[0])) {
+        if let Some(k) = stack.iter().position(|q| *q == p) {
+            let lp: Vec<[f64; 2]> = stack.drain(k..).collect();
+            if lp.len() >= 3 {
+                loops.push(lp);
+            }
+        }
+        stack.push(p);
+    }
+    if stack.len() >= 3 {
+        loops.push(stack);
+    }
+    loops
+        .into_iter()
+        .max_by(|a, b| metrics::area(a).total_cmp(&metrics::area(b)))
+        .unwrap_or_default()
+}
+
+/// The convex hull (Andrew's monotone chain), counter-clockwise, without collinear vertices.
+fn convex_hull(pts: &[[f64; 2]]) -> Vec<[f64; 2]> {
+    let mut p = pts.to_vec();
+    p.sort_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
+    p.dedup();
+    if p.len() < 3 {
+        return p;
+    }
+    let cross =
+        |o: [f64; 2], a: [f64; 2], b: [f64; 2]| (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]);
+    let mut h: Vec<[f64; 2]> = Vec::with_capacity(2 * p.len());
+    for pass in 0..2 {
+        let start = h.len();
+        let iter: Box<dyn Iterator<Item = &[f64; 2]>> = if pass == 0 {
+            Box::new(p.iter())
+        } else {
+            Box::new(p.iter().rev())
+        };
+        for &q in iter {
+            while h.len() >= start + 2 && cross(h[h.len() - 2], h[h.len() - 1], q) <= 0.0 {
+                h.pop();
+            }
+            h.push(q);
+        }
+        h.pop();
+    }
+    h
+}
+
 /// The outline is acceptable: simple, counter-clockwise, of about the alpha outline's area and
 /// nowhere far from it (it may cut across notches of the alpha outline at gaps in the walls).
 fn acceptable(c: &[[f64; 2]], l: &[[f64; 2]], reach: f64) -> bool {
@@ -690,13 +742,22 @@ pub(crate) fn vectorize(pts: &Prepared, outline: &[[f64; 2]], opts: &ContourOpti
             }
         }
     }
-    // Fallback: the Douglas–Peucker polygon, else the alpha outline itself.
+    // Fallback: the Douglas–Peucker polygon, else the alpha outline itself with its pinches cut
+    // off, else its convex hull: whatever is returned is simple and counter-clockwise.
     let breaks = dp_closed(&l, tol);
     let poly: Vec<[f64; 2]> = breaks.iter().map(|i| l[*i]).collect();
-    let c = if poly.len() >= 3 && metrics::is_simple(&poly) && metrics::area(&poly) > 0.0 {
+    let good = |c: &[[f64; 2]]| c.len() >= 3 && metrics::is_simple(c) && metrics::area(c) > 0.0;
+    let c = if good(&poly) {
         poly
-    } else {
+    } else if good(&l) {
         l
+    } else {
+        let unpinched = largest_loop(&l);
+        if good(&unpinched) {
+            unpinched
+        } else {
+            convex_hull(&l)
+        }
     };
     let segs = (0..c.len())
         .map(|i| Segment::Line {
