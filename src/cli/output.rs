@@ -3,6 +3,7 @@
 
 use super::Global;
 use serde::Serialize;
+use std::io::Write;
 use wellbim::Progress;
 
 pub struct Output {
@@ -24,17 +25,23 @@ impl Output {
     }
 
     /// Prints the result: `value` as pretty JSON with `--json`, else the human text (unless quiet).
+    /// A closed stdout (`wellbim ... | head`) ends the output quietly instead of panicking.
     pub fn emit<T: Serialize>(&self, value: &T, human: impl FnOnce() -> String) -> anyhow::Result<()> {
-        if self.json {
-            println!("{}", serde_json::to_string_pretty(value)?);
+        let mut text = if self.json {
+            serde_json::to_string_pretty(value)?
         } else if !self.quiet {
-            let text = human();
-            print!("{text}");
-            if !text.ends_with('\n') {
-                println!();
-            }
+            human()
+        } else {
+            return Ok(());
+        };
+        if !text.ends_with('\n') {
+            text.push('\n');
         }
-        Ok(())
+        let mut stdout = std::io::stdout().lock();
+        match stdout.write_all(text.as_bytes()).and_then(|_| stdout.flush()) {
+            Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(e.into()),
+            _ => Ok(()),
+        }
     }
 
     /// A line of human information on stderr (suppressed by `--quiet` and `--json`).
