@@ -11,33 +11,11 @@ pub fn write_atomic<F>(path: &Path, write: F) -> Result<()>
 where
     F: FnOnce(&mut dyn Write) -> Result<()>,
 {
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d,
-        _ => Path::new("."),
-    };
-    if path.is_dir() {
-        return Err(Error::io(
-            path,
-            std::io::Error::new(
-                std::io::ErrorKind::IsADirectory,
-                "is a directory, expected a file path",
-            ),
-        ));
-    }
-    let tmp = tempfile::Builder::new()
-        .prefix(".wellbim-")
-        .suffix(".tmp")
-        .tempfile_in(dir)
-        .map_err(|e| Error::io(path, e))?;
-    {
-        let mut w = BufWriter::with_capacity(1 << 20, tmp.as_file());
+    write_atomic_file(path, |file| {
+        let mut w = BufWriter::with_capacity(1 << 20, file);
         write(&mut w)?;
-        w.flush().map_err(|e| Error::io(path, e))?;
-    }
-    set_final_permissions(tmp.as_file(), path)?;
-    tmp.as_file().sync_all().map_err(|e| Error::io(path, e))?;
-    tmp.persist(path).map_err(|e| Error::io(path, e.error))?;
-    Ok(())
+        w.flush().map_err(|e| Error::io(path, e))
+    })
 }
 
 /// Like [`write_atomic`] for writers that need to seek (LAS, LAZ, E57 rewrite their headers at the
