@@ -485,19 +485,6 @@ impl Database {
     /// again changes nothing; a changed input for the same id replaces the well and keeps the old
     /// one in the history.
     pub fn import(&mut self, input: &WellInput) -> Result<ImportReport> {
-        if input.id.trim().is_empty() || input.id.contains(['/', ':', '=']) {
-            return Err(Error::Invalid(format!(
-                "well id `{}` is empty or contains one of / : = (reserved for cable and port ids)",
-                input.id
-            )));
-        }
-        let record = build::georeference(input)?;
-        let fp = Self::input_fingerprint(
-            &input.reconstruction.source.sha256,
-            &input.georef,
-            &input.attrs,
-            input.crs.epsg,
-        );
         let path = self.path.clone();
         let opts = self.link_options;
         let e = |x: rusqlite::Error| Error::Database {
@@ -508,88 +495,33 @@ impl Database {
             .conn
             .transaction_with_behavior(TransactionBehavior::Immediate)
             .map_err(e)?;
-        let srs = ensure_crs(&tx, &path, &input.crs)?;
-        let existing: Option<(i64, String)> = tx
-            .query_row(
-                "SELECT fid, input_fingerprint FROM wells WHERE well_id = ?1",
-                params![input.id],
-                |r| Ok((r.get(0)?, r.get(1)?)),
-            )
-            .optional()
-            .map_err(e)?;
-        if let Some((_, old_fp)) = &existing {
-            if *old_fp == fp {
-                let (links, runs) = counts(&tx).map_err(e)?;
-                return Ok(ImportReport {
-                    id: input.id.clone(),
-                    action: ImportAction::Unchanged,
-                    cables: record.cables.len(),
-                    ports: record.ports.len(),
-                    links,
-                    runs,
-                });
-            }
+        let (action, cables, ports) = write_well(&tx, &path, input)?;
+        if action == ImportAction::Unchanged {
+            let (links, runs) = counts(&tx).map_err(e)?;
+            return Ok(ImportReport {
+                id: input.id.clone(),
+                action,
+                cables,
+                ports,
+                links,
+                runs,
+            });
         }
-        let mut previous: Option<String> = None;
-        if existing.is_some() {
-            let prev = load_assets_conn(
-                &tx,
-                &path,
-                &Selection {
-                    ids: vec![input.id.clone()],
-                    bbox: None,
-                },
-            )?;
-            previous = Some(serde_json::to_string(&prev).map_err(|x| Error::Internal(x.to_string()))?);
-            delete_well(&tx, &input.id).map_err(e)?;
-        }
-        write_record(&tx, &record, input, srs, &fp).map_err(e)?;
-        // User links whose ports disappeared with a replaced well are dropped.
-        tx.execute(
-            "DELETE FROM links WHERE port_a NOT IN (SELECT port_id FROM ports) OR port_b NOT IN (SELECT port_id FROM ports)",
-            [],
-        )
-        .map_err(e)?;
-        let rel = relink_conn(&tx, &path, &opts)?;
-        update_extents(&tx).map_err(e)?;
-        let action = if existing.is_some() {
-            ImportAction::Replaced
-        } else {
-            ImportAction::Inserted
-        };
-        let timings = serde_json::to_string(&input.reconstruction.stages)
-            .map_err(|x| Error::Internal(x.to_string()))?;
-        let georef = serde_json::to_string(&input.georef).map_err(|x| Error::Internal(x.to_string()))?;
-        tx.execute(
-            "INSERT INTO imports (well_id, action, source_file, source_sha256, user_name, host, tool_version, imported, stage_timings, georef, previous)
-             VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, strftime('%Y-%m-%dT%H:%M:%fZ','now'), ?8, ?9, ?10)",
-            params![
-                input.id,
-                if action == ImportAction::Replaced { "replaced" } else { "inserted" },
-                input.source_file,
-                input.reconstruction.source.sha256,
-                std::env::var("USER").or_else(|_| std::env::var("USERNAME")).unwrap_or_else(|_| "unknown".into()),
-                hostname(),
-                env!("CARGO_PKG_VERSION"),
-                timings,
-                georef,
-                previous,
-            ],
-        )
-        .map_err(e)?;
+        let rel = finish_network(&tx, &path, &opts)?;
         tx.commit().map_err(e)?;
         Ok(ImportReport {
             id: input.id.clone(),
             action,
-            cables: record.cables.len(),
-            ports: record.ports.len(),
+            cables,
+            ports,
             links: rel.auto_links + rel.user_links,
             runs: rel.runs,
         })
     }
 
     /// Imports many wells in a single transaction and relinks once at the end (bulk loading, e.g.
-    /// for benchmarks or migrations from another system). Unchanged inputs are skipped.
+    /// for benchmarks or migrations from another system). Each well is written exactly as
+    /// [`Database::import`] writes it (unchanged inputs skipped, replaced wells kept in the history).
     pub fn import_batch(&mut self, inputs: &[WellInput]) -> Result<Vec<ImportReport>> {
         let path = self.path.clone();
         let opts = self.link_options;
@@ -603,65 +535,17 @@ impl Database {
             .map_err(e)?;
         let mut out = Vec::with_capacity(inputs.len());
         for input in inputs {
-            let record = build::georeference(input)?;
-            let srs = ensure_crs(&tx, &path, &input.crs)?;
-            let fp = Self::input_fingerprint(
-                &input.reconstruction.source.sha256,
-                &input.georef,
-                &input.attrs,
-                input.crs.epsg,
-            );
-            let old: Option<String> = tx
-                .query_row(
-                    "SELECT input_fingerprint FROM wells WHERE well_id = ?1",
-                    params![input.id],
-                    |r| r.get(0),
-                )
-                .optional()
-                .map_err(e)?;
-            let action = match old {
-                Some(f) if f == fp => ImportAction::Unchanged,
-                Some(_) => {
-                    delete_well(&tx, &input.id).map_err(e)?;
-                    ImportAction::Replaced
-                }
-                None => ImportAction::Inserted,
-            };
-            if action != ImportAction::Unchanged {
-                write_record(&tx, &record, input, srs, &fp).map_err(e)?;
-                tx.execute(
-                    "INSERT INTO imports (well_id, action, source_file, source_sha256, user_name, host, tool_version, imported, stage_timings, georef, previous)
-                     VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, strftime('%Y-%m-%dT%H:%M:%fZ','now'), ?8, ?9, NULL)",
-                    params![
-                        input.id,
-                        if action == ImportAction::Replaced { "replaced" } else { "inserted" },
-                        input.source_file,
-                        input.reconstruction.source.sha256,
-                        std::env::var("USER").unwrap_or_else(|_| "unknown".into()),
-                        hostname(),
-                        env!("CARGO_PKG_VERSION"),
-                        json(&input.reconstruction.stages),
-                        json(&input.georef),
-                    ],
-                )
-                .map_err(e)?;
-            }
+            let (action, cables, ports) = write_well(&tx, &path, input)?;
             out.push(ImportReport {
                 id: input.id.clone(),
                 action,
-                cables: record.cables.len(),
-                ports: record.ports.len(),
+                cables,
+                ports,
                 links: 0,
                 runs: 0,
             });
         }
-        tx.execute(
-            "DELETE FROM links WHERE port_a NOT IN (SELECT port_id FROM ports) OR port_b NOT IN (SELECT port_id FROM ports)",
-            [],
-        )
-        .map_err(e)?;
-        let rel = relink_conn(&tx, &path, &opts)?;
-        update_extents(&tx).map_err(e)?;
+        let rel = finish_network(&tx, &path, &opts)?;
         tx.commit().map_err(e)?;
         for r in &mut out {
             r.links = rel.auto_links + rel.user_links;
@@ -1648,4 +1532,98 @@ fn load_assets_conn(c: &Connection, path: &Path, sel: &Selection) -> Result<Asse
         links,
         runs,
     })
+}
+
+/// Writes one well inside an open transaction: validates the id, georeferences, skips an unchanged
+/// input, keeps a replaced well in the history and records the import. Returns the action and the
+/// well's cable and port counts. Relinking is left to the caller ([`finish_network`]).
+fn write_well(
+    tx: &rusqlite::Transaction,
+    path: &Path,
+    input: &WellInput,
+) -> Result<(ImportAction, usize, usize)> {
+    if input.id.trim().is_empty() || input.id.contains(['/', ':', '=']) {
+        return Err(Error::Invalid(format!(
+            "well id `{}` is empty or contains one of / : = (reserved for cable and port ids)",
+            input.id
+        )));
+    }
+    let e = |x: rusqlite::Error| Error::Database {
+        path: path.to_path_buf(),
+        msg: format!("SQLite: {x}"),
+    };
+    let record = build::georeference(input)?;
+    let sizes = (record.cables.len(), record.ports.len());
+    let fp = Database::input_fingerprint(
+        &input.reconstruction.source.sha256,
+        &input.georef,
+        &input.attrs,
+        input.crs.epsg,
+    );
+    let srs = ensure_crs(tx, path, &input.crs)?;
+    let old_fp: Option<String> = tx
+        .query_row(
+            "SELECT input_fingerprint FROM wells WHERE well_id = ?1",
+            params![input.id],
+            |r| r.get(0),
+        )
+        .optional()
+        .map_err(e)?;
+    if old_fp.as_deref() == Some(fp.as_str()) {
+        return Ok((ImportAction::Unchanged, sizes.0, sizes.1));
+    }
+    let mut previous: Option<String> = None;
+    if old_fp.is_some() {
+        let prev = load_assets_conn(
+            tx,
+            path,
+            &Selection {
+                ids: vec![input.id.clone()],
+                bbox: None,
+            },
+        )?;
+        previous = Some(serde_json::to_string(&prev).map_err(|x| Error::Internal(x.to_string()))?);
+        delete_well(tx, &input.id).map_err(e)?;
+    }
+    write_record(tx, &record, input, srs, &fp).map_err(e)?;
+    let action = if old_fp.is_some() {
+        ImportAction::Replaced
+    } else {
+        ImportAction::Inserted
+    };
+    tx.execute(
+        "INSERT INTO imports (well_id, action, source_file, source_sha256, user_name, host, tool_version, imported, stage_timings, georef, previous)
+         VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, strftime('%Y-%m-%dT%H:%M:%fZ','now'), ?8, ?9, ?10)",
+        params![
+            input.id,
+            if action == ImportAction::Replaced { "replaced" } else { "inserted" },
+            input.source_file,
+            input.reconstruction.source.sha256,
+            std::env::var("USER").or_else(|_| std::env::var("USERNAME")).unwrap_or_else(|_| "unknown".into()),
+            hostname(),
+            env!("CARGO_PKG_VERSION"),
+            json(&input.reconstruction.stages),
+            json(&input.georef),
+            previous,
+        ],
+    )
+    .map_err(e)?;
+    Ok((action, sizes.0, sizes.1))
+}
+
+/// After wells were written: drops links whose ports went away with a replaced well, relinks the
+/// network, rebuilds the runs and updates the layer extents.
+fn finish_network(tx: &rusqlite::Transaction, path: &Path, opts: &LinkOptions) -> Result<RelinkReport> {
+    let e = |x: rusqlite::Error| Error::Database {
+        path: path.to_path_buf(),
+        msg: format!("SQLite: {x}"),
+    };
+    tx.execute(
+        "DELETE FROM links WHERE port_a NOT IN (SELECT port_id FROM ports) OR port_b NOT IN (SELECT port_id FROM ports)",
+        [],
+    )
+    .map_err(e)?;
+    let rel = relink_conn(tx, path, opts)?;
+    update_extents(tx).map_err(e)?;
+    Ok(rel)
 }
