@@ -487,10 +487,7 @@ impl Database {
     pub fn import(&mut self, input: &WellInput) -> Result<ImportReport> {
         let path = self.path.clone();
         let opts = self.link_options;
-        let e = |x: rusqlite::Error| Error::Database {
-            path: path.clone(),
-            msg: format!("SQLite: {x}"),
-        };
+        let e = sql_err(&path);
         let tx = self
             .conn
             .transaction_with_behavior(TransactionBehavior::Immediate)
@@ -525,10 +522,7 @@ impl Database {
     pub fn import_batch(&mut self, inputs: &[WellInput]) -> Result<Vec<ImportReport>> {
         let path = self.path.clone();
         let opts = self.link_options;
-        let e = |x: rusqlite::Error| Error::Database {
-            path: path.clone(),
-            msg: format!("SQLite: {x}"),
-        };
+        let e = sql_err(&path);
         let tx = self
             .conn
             .transaction_with_behavior(TransactionBehavior::Immediate)
@@ -739,10 +733,7 @@ impl Database {
     /// Recomputes the automatic links (user links and rejections are kept) and the runs.
     pub fn relink(&mut self, opts: &LinkOptions) -> Result<RelinkReport> {
         let path = self.path.clone();
-        let e = |x: rusqlite::Error| Error::Database {
-            path: path.clone(),
-            msg: format!("SQLite: {x}"),
-        };
+        let e = sql_err(&path);
         let tx = self
             .conn
             .transaction_with_behavior(TransactionBehavior::Immediate)
@@ -757,10 +748,7 @@ impl Database {
     pub fn link(&mut self, port_a: &str, port_b: &str) -> Result<LinkAsset> {
         let path = self.path.clone();
         let opts = self.link_options;
-        let e = |x: rusqlite::Error| Error::Database {
-            path: path.clone(),
-            msg: format!("SQLite: {x}"),
-        };
+        let e = sql_err(&path);
         let tx = self
             .conn
             .transaction_with_behavior(TransactionBehavior::Immediate)
@@ -829,10 +817,7 @@ impl Database {
     pub fn unlink(&mut self, what: &str) -> Result<Vec<String>> {
         let path = self.path.clone();
         let opts = self.link_options;
-        let e = |x: rusqlite::Error| Error::Database {
-            path: path.clone(),
-            msg: format!("SQLite: {x}"),
-        };
+        let e = sql_err(&path);
         let tx = self
             .conn
             .transaction_with_behavior(TransactionBehavior::Immediate)
@@ -890,10 +875,7 @@ fn counts(c: &Connection) -> rusqlite::Result<(usize, usize)> {
 
 /// Sets the project CRS on the first import; refuses a different CRS later. Returns the srs_id.
 fn ensure_crs(c: &Connection, path: &Path, crs: &crate::georef::Crs) -> Result<i32> {
-    let e = |x: rusqlite::Error| Error::Database {
-        path: path.to_path_buf(),
-        msg: format!("SQLite: {x}"),
-    };
+    let e = sql_err(path);
     let cur: Option<String> = c
         .query_row("SELECT value FROM wellbim_meta WHERE key='crs_epsg'", [], |r| {
             r.get(0)
@@ -1304,10 +1286,7 @@ fn load_footprints(c: &Connection) -> rusqlite::Result<BTreeMap<String, Vec<[f64
 }
 
 fn relink_conn(c: &Connection, path: &Path, opts: &LinkOptions) -> Result<RelinkReport> {
-    let e = |x: rusqlite::Error| Error::Database {
-        path: path.to_path_buf(),
-        msg: format!("SQLite: {x}"),
-    };
+    let e = sql_err(path);
     let ports = load_ports(c, None).map_err(e)?;
     let footprints = load_footprints(c).map_err(e)?;
     let active = load_links(c, "active").map_err(e)?;
@@ -1402,10 +1381,7 @@ fn relink_conn(c: &Connection, path: &Path, opts: &LinkOptions) -> Result<Relink
 }
 
 fn load_assets_conn(c: &Connection, path: &Path, sel: &Selection) -> Result<AssetSet> {
-    let e = |x: rusqlite::Error| Error::Database {
-        path: path.to_path_buf(),
-        msg: format!("SQLite: {x}"),
-    };
+    let e = sql_err(path);
     let epsg: Option<String> = c
         .query_row("SELECT value FROM wellbim_meta WHERE key='crs_epsg'", [], |r| {
             r.get(0)
@@ -1548,10 +1524,7 @@ fn write_well(
             input.id
         )));
     }
-    let e = |x: rusqlite::Error| Error::Database {
-        path: path.to_path_buf(),
-        msg: format!("SQLite: {x}"),
-    };
+    let e = sql_err(path);
     let record = build::georeference(input)?;
     let sizes = (record.cables.len(), record.ports.len());
     let fp = Database::input_fingerprint(
@@ -1614,10 +1587,7 @@ fn write_well(
 /// After wells were written: drops links whose ports went away with a replaced well, relinks the
 /// network, rebuilds the runs and updates the layer extents.
 fn finish_network(tx: &rusqlite::Transaction, path: &Path, opts: &LinkOptions) -> Result<RelinkReport> {
-    let e = |x: rusqlite::Error| Error::Database {
-        path: path.to_path_buf(),
-        msg: format!("SQLite: {x}"),
-    };
+    let e = sql_err(path);
     tx.execute(
         "DELETE FROM links WHERE port_a NOT IN (SELECT port_id FROM ports) OR port_b NOT IN (SELECT port_id FROM ports)",
         [],
@@ -1626,4 +1596,12 @@ fn finish_network(tx: &rusqlite::Transaction, path: &Path, opts: &LinkOptions) -
     let rel = relink_conn(tx, path, opts)?;
     update_extents(tx).map_err(e)?;
     Ok(rel)
+}
+
+/// Maps a SQLite error to our error naming the database file.
+pub(crate) fn sql_err(path: &Path) -> impl Fn(rusqlite::Error) -> Error + Copy + '_ {
+    move |x| Error::Database {
+        path: path.to_path_buf(),
+        msg: format!("SQLite: {x}"),
+    }
 }

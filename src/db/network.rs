@@ -2,6 +2,7 @@
 //! well's neighbours.
 
 use super::assets::{CableRun, LinkAsset};
+use super::sql_err;
 use super::Database;
 use crate::error::{Error, Result};
 use rusqlite::{params, Connection, OptionalExtension};
@@ -73,10 +74,7 @@ struct Edge {
 impl Database {
     fn well_graph(&self) -> Result<BTreeMap<String, Vec<Edge>>> {
         let c = self.conn();
-        let e = |x: rusqlite::Error| Error::Database {
-            path: self.path().to_path_buf(),
-            msg: format!("SQLite: {x}"),
-        };
+        let e = sql_err(self.path());
         let mut st = c
             .prepare("SELECT link_id, port_a, port_b, confidence, origin, well_a, well_b, distance FROM links WHERE state='active' ORDER BY link_id")
             .map_err(e)?;
@@ -145,10 +143,7 @@ impl Database {
     /// Traces a run given its id or the id of one of its cables.
     pub fn trace(&self, run_or_cable: &str) -> Result<Trace> {
         let c = self.conn();
-        let e = |x: rusqlite::Error| Error::Database {
-            path: self.path().to_path_buf(),
-            msg: format!("SQLite: {x}"),
-        };
+        let e = sql_err(self.path());
         let run_id: Option<String> = c
             .query_row(
                 "SELECT run_id FROM cable_runs WHERE run_id = ?1
