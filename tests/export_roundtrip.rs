@@ -19,13 +19,26 @@ fn ifc_reads_back_with_same_assets_and_volumes() {
     let prep = prepare(&set, &ChamberOptions::default()).unwrap();
     let mut wells = BTreeMap::new();
     for w in &prep.wells {
-        let (lo, hi) = w.mesh.bounds().unwrap();
-        wells.insert(
-            w.asset.id.clone(),
-            json!({"volume": w.volume, "bbox_min": lo, "bbox_max": hi}),
-        );
+        let (mut lo, mut hi) = w.mesh.bounds().unwrap();
         // the solid's volume is the exact prism volume of the cleaned outline and neck polygon
         assert!((w.volume - w.shape.volume()).abs() < 1e-9);
+        // with a wall thickness the IFC body is the concrete structure around that space
+        let (st, _) = w
+            .structure
+            .as_ref()
+            .expect("the sample network has wall thicknesses");
+        for p in &st.outer {
+            for k in 0..2 {
+                lo[k] = lo[k].min(p[k]);
+                hi[k] = hi[k].max(p[k]);
+            }
+        }
+        lo[2] = w.shape.floor - st.thickness;
+        hi[2] = hi[2].max(w.shape.ceiling + st.roof);
+        wells.insert(
+            w.asset.id.clone(),
+            json!({"volume": st.volume(&w.shape), "bbox_min": lo, "bbox_max": hi}),
+        );
     }
     let cables: BTreeMap<_, _> = set
         .cables

@@ -13,7 +13,7 @@ pub mod sample;
 
 use crate::db::assets::{AssetSet, CableAsset, CableRun, LinkAsset, PortAsset, WellAsset};
 use crate::error::{Error, Result};
-use crate::model::chamber::{chamber_shape, ChamberOptions, ChamberShape};
+use crate::model::chamber::{chamber_shape, chamber_structure, ChamberOptions, ChamberShape, Structure};
 use crate::model::tube::clean_polyline;
 use crate::model::{Mesh, PolySolid};
 use rayon::prelude::*;
@@ -62,6 +62,8 @@ pub struct PreparedWell<'a> {
     pub mesh: Mesh,
     /// Volume of the closed solid (m³).
     pub volume: f64,
+    /// The concrete structure, when the well has a wall thickness, and its closed mesh.
+    pub structure: Option<(Structure, Mesh)>,
 }
 
 #[derive(Debug, Clone)]
@@ -162,12 +164,28 @@ fn prepare_well<'a>(w: &'a WellAsset, chamber: &ChamberOptions) -> Result<Prepar
         return Err(Error::Internal(format!("{what}: chamber solid is not closed")));
     }
     let volume = mesh.volume();
+    let structure = match w.wall_thickness {
+        // 0 reads as "not known" (a scan from inside does not measure it)
+        Some(t) if t != 0.0 => {
+            let st = chamber_structure(&what, &shape, t, w.neck.as_ref())?;
+            let m = st
+                .solid(&shape)
+                .and_then(|s| s.to_mesh())
+                .map_err(|e| Error::Invalid(format!("{what}: structure: {e}")))?;
+            if !m.is_closed() {
+                return Err(Error::Internal(format!("{what}: structure solid is not closed")));
+            }
+            Some((st, m))
+        }
+        _ => None,
+    };
     Ok(PreparedWell {
         asset: w,
         shape,
         solid,
         mesh,
         volume,
+        structure,
     })
 }
 

@@ -11,7 +11,7 @@ pub mod chamber;
 pub mod polygon;
 pub mod tube;
 
-pub use chamber::{chamber_solid, ChamberOptions};
+pub use chamber::{chamber_solid, chamber_structure, ChamberOptions, Structure};
 pub use tube::{tube_mesh, TubeOptions};
 
 use std::collections::HashMap;

@@ -331,6 +331,83 @@ fn chamber_body(
     let oy = map0[1] + o[1];
     let oz = map0[2] + o[2];
     match body {
+        ChamberBody::Extrusion if w.structure.is_some() => {
+            // One closed CSG solid: (outer prism ∪ neck shaft) − (chamber space ∪ neck bore).
+            // The operands overlap instead of touching, so no faces coincide.
+            let st = &w.structure.as_ref().expect("checked by the guard").0;
+            let rel = |p: &[f64; 2]| [p[0] - ox, p[1] - oy];
+            let inner: Vec<[f64; 2]> = w.shape.outline.iter().map(rel).collect();
+            let outer: Vec<[f64; 2]> = st.outer.iter().map(rel).collect();
+            let h = w.shape.ceiling - w.shape.floor;
+            let t = st.thickness;
+            let id = &w.asset.id;
+            let extrude = |a: &mut Arena, profile: u32, z0: f64, depth: f64| {
+                let at = placement3(a, [0.0, 0.0, r6(z0)], None);
+                a.add(
+                    "IFCEXTRUDEDAREASOLID",
+                    &[V::Ref(profile), V::Ref(at), V::Ref(ctx.dir_z), V::Real(r6(depth))],
+                )
+            };
+            let boolean = |a: &mut Arena, op: &'static str, x: u32, y: u32| {
+                a.add("IFCBOOLEANRESULT", &[V::Enum(op), V::Ref(x), V::Ref(y)])
+            };
+            let outer_curve = closed_polyline2(a, &outer);
+            let outer_prof = a.add(
+                "IFCARBITRARYCLOSEDPROFILEDEF",
+                &[
+                    V::Enum("AREA"),
+                    V::s(format!("{id} outer outline")),
+                    V::Ref(outer_curve),
+                ],
+            );
+            let inner_curve = closed_polyline2(a, &inner);
+            let inner_prof = a.add(
+                "IFCARBITRARYCLOSEDPROFILEDEF",
+                &[
+                    V::Enum("AREA"),
+                    V::s(format!("{id} floor outline")),
+                    V::Ref(inner_curve),
+                ],
+            );
+            let mut solid_part = extrude(a, outer_prof, -t, h + st.roof + t);
+            let mut void_part = extrude(a, inner_prof, 0.0, h);
+            if let Some((c, r, top)) = st.neck {
+                let cp = point2(a, [c[0] - ox, c[1] - oy]);
+                let cpos = a.add("IFCAXIS2PLACEMENT2D", &[V::Ref(cp), V::Null]);
+                let top = top - w.shape.floor;
+                let len = st.shaft_length(&w.shape);
+                if len > 1e-3 {
+                    let shaft = a.add(
+                        "IFCCIRCLEPROFILEDEF",
+                        &[
+                            V::Enum("AREA"),
+                            V::s(format!("{id} neck shaft")),
+                            V::Ref(cpos),
+                            V::Real(r6(r + t)),
+                        ],
+                    );
+                    let shaft = extrude(a, shaft, h, top - h);
+                    solid_part = boolean(a, "UNION", solid_part, shaft);
+                }
+                let bore = a.add(
+                    "IFCCIRCLEPROFILEDEF",
+                    &[
+                        V::Enum("AREA"),
+                        V::s(format!("{id} neck opening")),
+                        V::Ref(cpos),
+                        V::Real(r6(r)),
+                    ],
+                );
+                let d = 0.25 * h.min(t);
+                let bore = extrude(a, bore, h - d, top - h + 2.0 * d);
+                void_part = boolean(a, "UNION", void_part, bore);
+            }
+            let body = boolean(a, "DIFFERENCE", solid_part, void_part);
+            a.add(
+                "IFCSHAPEREPRESENTATION",
+                &[V::Ref(ctx.body), V::s("Body"), V::s("CSG"), V::refs(&[body])],
+            )
+        }
         ChamberBody::Extrusion => {
             let pts: Vec<[f64; 2]> = w.shape.outline.iter().map(|p| [p[0] - ox, p[1] - oy]).collect();
             let pl = closed_polyline2(a, &pts);
@@ -381,15 +458,14 @@ fn chamber_body(
             )
         }
         ChamberBody::Tessellated => {
-            let coords: Vec<V> = w
-                .mesh
+            let mesh = w.structure.as_ref().map(|s| &s.1).unwrap_or(&w.mesh);
+            let coords: Vec<V> = mesh
                 .positions
                 .iter()
                 .map(|p| V::reals(&[r6(p[0] - ox), r6(p[1] - oy), r6(p[2] - oz)]))
                 .collect();
             let list = a.add_point_list(coords);
-            let idx: Vec<V> = w
-                .mesh
+            let idx: Vec<V> = mesh
                 .triangles
                 .iter()
                 .map(|t| V::List(t.iter().map(|&i| V::Int(i as i64 + 1)).collect()))
@@ -841,6 +917,10 @@ pub fn build(prep: &Prepared, opts: &IfcOptions, file_name: &str) -> (String, Ex
             a.add(ty, &[V::s(name), V::Null, V::Null, V::Real(r6(v)), V::Null])
         };
         let area = crate::model::polygon::signed_area(&w.shape.outline);
+        let (net, body_extra) = match &w.structure {
+            Some((st, _)) => (st.volume(&w.shape), st.volume(&w.shape)),
+            None => (w.volume, 0.0),
+        };
         let quantities = vec![
             q(
                 &mut a,
@@ -848,9 +928,16 @@ pub fn build(prep: &Prepared, opts: &IfcOptions, file_name: &str) -> (String, Ex
                 "Depth",
                 w.shape.ceiling - w.shape.floor,
             ),
-            q(&mut a, "IFCQUANTITYAREA", "GrossSurfaceArea", w.mesh.area()),
-            q(&mut a, "IFCQUANTITYVOLUME", "GrossVolume", w.volume),
-            q(&mut a, "IFCQUANTITYVOLUME", "NetVolume", w.volume),
+            q(
+                &mut a,
+                "IFCQUANTITYAREA",
+                "GrossSurfaceArea",
+                w.structure.as_ref().map(|s| &s.1).unwrap_or(&w.mesh).area(),
+            ),
+            // with a wall thickness the body is the structure: gross = inside the outer faces,
+            // net = the concrete; without, both are the chamber's inner space
+            q(&mut a, "IFCQUANTITYVOLUME", "GrossVolume", w.volume + body_extra),
+            q(&mut a, "IFCQUANTITYVOLUME", "NetVolume", net),
         ];
         let qto = a.add(
             "IFCELEMENTQUANTITY",
