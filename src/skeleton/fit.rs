@@ -103,7 +103,27 @@ fn seed_circle(q: &[[f64; 2]], fp: &FitParams, rng: &mut crate::rng::Rng) -> Opt
     }
     let (_, c0) = best?;
     let (c1, _, _) = fit_circle_geometric(q, c0, 2.0 * fp.eps, None, 6)?;
-    fit_circle_geometric(q, c1, 1.5 * fp.eps, None, 6)
+    let out = fit_circle_geometric(q, c1, 1.5 * fp.eps, None, 6)?;
+    // One circle laid over two touching cables leaves structured residuals (outside at each
+    // cable's crown, inside at the crease): too few sign runs along the arc.
+    let mut res: Vec<(f64, f64)> = q
+        .iter()
+        .filter_map(|p| {
+            let e = (p[0] - out.0.c[0]).hypot(p[1] - out.0.c[1]) - out.0.r;
+            (e.abs() < 1.5 * fp.eps).then(|| ((p[1] - out.0.c[1]).atan2(p[0] - out.0.c[0]), e))
+        })
+        .collect();
+    if res.len() >= 12 {
+        res.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let runs = 1 + res
+            .windows(2)
+            .filter(|w| (w[0].1 > 0.0) != (w[1].1 > 0.0))
+            .count();
+        if 4 * runs < res.len() {
+            return None;
+        }
+    }
+    Some(out)
 }
 
 fn fit_seed(pts: &[V3], index: &SpatialIndex, s: usize, fp: &FitParams) -> Option<(AxisPoint, f64)> {
