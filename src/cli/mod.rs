@@ -3,11 +3,14 @@
 //! Exit codes: 0 success, 2 bad input or usage, 1 internal error.
 
 mod demo;
+mod eval;
+mod export;
 mod import;
 mod info;
 mod network;
 mod output;
 mod query;
+mod reconstruct;
 mod sample;
 mod show;
 
@@ -57,6 +60,12 @@ enum Command {
     Show(show::ShowArgs),
     /// Links between wells and cable runs: link, unlink, trace, path, neighbours, runs, relink.
     Network(network::NetworkArgs),
+    /// Reconstruct the chamber (floor contour, height, neck, kind) and cables from a scan.
+    Reconstruct(reconstruct::Args),
+    /// Reconstruct every scan with ground truth in a directory and print the accuracy table.
+    Eval(eval::Args),
+    /// Write wells and cables from the database as IFC, CityGML and/or glTF.
+    Export(export::ExportArgs),
 }
 
 /// Parses the command line, runs the command and returns the process exit code.
@@ -78,6 +87,9 @@ pub fn run() -> i32 {
         Command::Query(a) => query::run(a, &out),
         Command::Show(a) => show::run(a, &out),
         Command::Network(a) => network::run(a, &out),
+        Command::Reconstruct(a) => reconstruct::run(a, &out),
+        Command::Eval(a) => eval::run(a, &out),
+        Command::Export(a) => export::run(a, &out),
     };
     match result {
         Ok(()) => 0,

@@ -16,10 +16,10 @@ const DEFECTS: [&str; 8] = [
 #[command(after_help = "Examples:\n  \
     wellbim sample --kind tee --seed 3 -o samples/\n  \
     wellbim sample --all --seed 1 -o samples/                  # one scan per kind\n  \
-    wellbim sample --kind corner,cross --points 500000 --stations 2 -o big/\n  \
+    wellbim sample --kind corner,cross --points 500000 --stations 2 --format laz -o big/\n  \
     wellbim sample --kind straight --seed 5 --noise 0.001 --clean -o clean/ --json\n  \
     wellbim sample --kind cross --without mist,dust,edges -o out/\n\n\
-    Writes DIR/NAME.ply (or .las/.e57) and DIR/NAME.truth.json, NAME = KIND-sSEED.\n\
+    Writes DIR/NAME.ply (or .las/.laz/.e57) and DIR/NAME.truth.json, NAME = KIND-sSEED.\n\
     The model and the truth format are described in docs/samples.md.")]
 pub struct SampleArgs {
     /// Well kind(s): straight, corner, tee, cross (comma-separated or repeated).
@@ -40,7 +40,8 @@ pub struct SampleArgs {
     /// Number of scanner stations (1 or 2); chosen by the seed when omitted.
     #[arg(long)]
     stations: Option<usize>,
-    /// Output point-cloud format: ply, las or e57.
+    /// Output point-cloud format: ply, las, laz or e57 (e57: one scan per station with its pose;
+    /// labels are in ply and las/laz only).
     #[arg(long, default_value = "ply")]
     format: String,
     /// Switch off every defect (mist, dust, gaps, clutter, ladder, brackets, edges, grazing).
@@ -53,6 +54,10 @@ pub struct SampleArgs {
     /// Output directory (created if missing).
     #[arg(short = 'o', long = "out")]
     out: PathBuf,
+    /// A street network of N wells of mixed kinds with cable runs through several wells: each
+    /// well's scan in its own frame, W-NNN.control.csv (EPSG:4547) and network.json (the truth).
+    #[arg(long, value_name = "N", conflicts_with_all = ["kind", "all"])]
+    network: Option<usize>,
 }
 
 fn parse_kind(s: &str) -> Result<WellKind, String> {
@@ -83,6 +88,9 @@ struct Report {
 }
 
 pub fn run(args: SampleArgs, out: &Output) -> anyhow::Result<()> {
+    if let Some(n) = args.network {
+        return run_network(&args, n, out);
+    }
     let kinds: Vec<WellKind> = if args.all {
         WellKind::SAMPLE_KINDS.to_vec()
     } else if args.kind.is_empty() {
@@ -162,5 +170,50 @@ pub fn run(args: SampleArgs, out: &Output) -> anyhow::Result<()> {
             }
         }
         t
+    })
+}
+
+fn run_network(args: &SampleArgs, n: usize, out: &Output) -> anyhow::Result<()> {
+    use wellbim::sample::network::{generate_network, write_network, NetworkOptions};
+    let format = Format::from_name(&args.format)?;
+    let defects = if args.clean {
+        Defects::none()
+    } else {
+        Defects::default()
+    };
+    let opts = NetworkOptions {
+        wells: n,
+        seed: args.seed,
+        sample: SampleOptions {
+            points: args.points,
+            noise: args.noise,
+            stations: args.stations,
+            defects,
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    out.note(&format!("generating a network of {n} wells ..."));
+    let net = generate_network(&opts)?;
+    let files = write_network(&args.out, &net, format)?;
+    out.emit(&net.truth, || {
+        let mut s = format!(
+            "{} wells, {} runs, {} ducts (EPSG:{}) in {}\n",
+            net.truth.wells.len(),
+            net.truth.runs.len(),
+            net.truth.links.len(),
+            net.truth.epsg,
+            args.out.display()
+        );
+        for w in &net.truth.wells {
+            s.push_str(&format!(
+                "  {} {:<8} floor H {:.2}\n",
+                w.id,
+                w.kind.as_str(),
+                w.floor_elevation
+            ));
+        }
+        s.push_str(&format!("{} files written\n", files.len()));
+        s
     })
 }

@@ -226,14 +226,39 @@ impl Extent {
 }
 
 /// Gives every wall point within `band` to its nearest primitive and refits the primitives.
+/// At most this many wall points are used for fitting (an even thinning of them): plenty for
+/// least squares, and the cost stays flat for dense scans.
+const MAX_FIT_POINTS: usize = 12_000;
+
 fn refit(prims: &mut [Prim], l: &[[f64; 2]], walls: &[[f64; 2]], band: f64) {
     let ext: Vec<Extent> = prims.iter().map(|p| Extent::new(p, l)).collect();
+    // Bounding boxes grown by the band, to skip far primitives cheaply.
+    let boxes: Vec<[f64; 4]> = prims
+        .iter()
+        .map(|p| {
+            let mut b = [f64::MAX, f64::MAX, f64::MIN, f64::MIN];
+            for q in piece_points(l, p.s, p.len) {
+                b = [b[0].min(q[0]), b[1].min(q[1]), b[2].max(q[0]), b[3].max(q[1])];
+            }
+            if let Geom::Arc(c, _) = p.geom {
+                // The fitted arc may bulge past its vertices.
+                let r = c.r.min(1.0) * 0.3;
+                b = [b[0] - r, b[1] - r, b[2] + r, b[3] + r];
+            }
+            [b[0] - band, b[1] - band, b[2] + band, b[3] + band]
+        })
+        .collect();
     for p in prims.iter_mut() {
         p.support.clear();
     }
-    for q in walls {
+    let step = walls.len().div_ceil(MAX_FIT_POINTS).max(1);
+    for q in walls.iter().step_by(step) {
         let mut best = (band, usize::MAX);
         for (i, e) in ext.iter().enumerate() {
+            let b = &boxes[i];
+            if q[0] < b[0] || q[0] > b[2] || q[1] < b[1] || q[1] > b[3] {
+                continue;
+            }
             let d = e.dist(*q);
             if d < best.0 {
                 best = (d, i);
@@ -395,16 +420,46 @@ fn line_sigma(line: &Line, pts: &[[f64; 2]]) -> f64 {
 /// arc when the wall points near the lines' intersection leave both lines on the inner side of the
 /// turn (a rounded corner), else by nothing (a sharp corner at the intersection).
 fn corners_pass(prims: Vec<Prim>, l: &[[f64; 2]], tol: f64) -> Vec<Prim> {
+    let typical_density = |prims: &[Prim]| {
+        let mut dens: Vec<f64> = prims
+            .iter()
+            .map(|p| (p, rough_len(p, l)))
+            .filter(|(_, len)| *len >= LONG)
+            .map(|(p, len)| p.walls as f64 / len)
+            .collect();
+        dens.sort_by(|a, b| a.total_cmp(b));
+        dens.get(dens.len() / 2).copied().unwrap_or(0.0)
+    };
+    // Pieces with no wall behind them (far fewer wall points per metre than the typical wall: the
+    // floor's edge at a gap in the walls, a duct mouth) go; their neighbours take their vertices,
+    // and walls that were split by them join again.
+    let typical = typical_density(&prims);
+    let orig = prims.clone();
+    let mut kept: Vec<Prim> = Vec::with_capacity(prims.len());
+    let mut lead = 0usize;
+    for p in prims {
+        let len = rough_len(&p, l);
+        let weak = p.walls < MIN_SUPPORT || (p.walls as f64) < 0.2 * typical * len;
+        if weak {
+            match kept.last_mut() {
+                Some(last) => last.len += p.len,
+                None => lead += p.len,
+            }
+        } else {
+            kept.push(p);
+        }
+    }
+    if kept.len() < 3 {
+        return orig;
+    }
+    if let Some(last) = kept.last_mut() {
+        last.len += lead;
+    }
+    merge_collinear(&mut kept, l, tol);
+    let prims = kept;
     let n = prims.len();
     let lens: Vec<f64> = prims.iter().map(|p| rough_len(p, l)).collect();
-    // Wall points per metre; a piece with far fewer than the typical wall has no wall behind it
-    // (the floor's edge at a gap in the walls, a duct mouth): not a wall of its own.
-    let mut dens: Vec<f64> = (0..n)
-        .filter(|i| lens[*i] >= LONG)
-        .map(|i| prims[i].walls as f64 / lens[i])
-        .collect();
-    dens.sort_by(|a, b| a.total_cmp(b));
-    let typical = dens.get(dens.len() / 2).copied().unwrap_or(0.0);
+    let typical = typical_density(&prims);
     // Long walls are lines; arcs and short pieces between two of them that meet at an angle are
     // the corner's shape (a fillet or nothing).
     let long: Vec<bool> = (0..n)
@@ -461,10 +516,10 @@ fn corners_pass(prims: Vec<Prim>, l: &[[f64; 2]], tol: f64) -> Vec<Prim> {
         let fillet = if cand.len() >= 8 {
             let r0 = fit_circle(&cand).map(|c| c.0.r).unwrap_or(0.1).min(reach);
             fit_fillet(&la, &lb, &cand, r0, NOISE_FLOOR).filter(|(c, t1, t2)| {
-                // As many wall points as a wall of that length has (at least a third).
+                // Wall points along it as on a wall (at least 15 % of the typical density).
                 let arc_len = c.r * cross(la.d, lb.d).atan2(dot(la.d, lb.d)).abs();
                 c.r >= 0.01
-                    && cand.len() as f64 >= 0.3 * typical * arc_len
+                    && cand.len() as f64 >= 0.15 * typical * arc_len
                     && la.at(*t1) <= la.at(l[(prims[a].s + prims[a].len) % l.len()]) + reach
                     && metrics::dist(*t1, corner) <= reach
                     && metrics::dist(*t2, corner) <= reach
@@ -580,6 +635,58 @@ fn sample(segs: &[Segment]) -> Vec<[f64; 2]> {
     out
 }
 
+/// Cuts a closed ring at every vertex it passes twice (an alpha-shape outline pinches where two
+/// parts of the shape touch at one Delaunay vertex) and keeps the loop of largest signed area.
+fn largest_loop(ring: &[[f64; 2]]) -> Vec<[f64; 2]> {
+    let mut loops: Vec<Vec<[f64; 2]>> = Vec::new();
+    let mut stack: Vec<[f64; 2]> = Vec::new();
+    for &p in ring.iter().chain(std::iter::once(&ring[0])) {
+        if let Some(k) = stack.iter().position(|q| *q == p) {
+            let lp: Vec<[f64; 2]> = stack.drain(k..).collect();
+            if lp.len() >= 3 {
+                loops.push(lp);
+            }
+        }
+        stack.push(p);
+    }
+    if stack.len() >= 3 {
+        loops.push(stack);
+    }
+    loops
+        .into_iter()
+        .max_by(|a, b| metrics::area(a).total_cmp(&metrics::area(b)))
+        .unwrap_or_default()
+}
+
+/// The convex hull (Andrew's monotone chain), counter-clockwise, without collinear vertices.
+fn convex_hull(pts: &[[f64; 2]]) -> Vec<[f64; 2]> {
+    let mut p = pts.to_vec();
+    p.sort_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
+    p.dedup();
+    if p.len() < 3 {
+        return p;
+    }
+    let cross =
+        |o: [f64; 2], a: [f64; 2], b: [f64; 2]| (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]);
+    let mut h: Vec<[f64; 2]> = Vec::with_capacity(2 * p.len());
+    for pass in 0..2 {
+        let start = h.len();
+        let iter: Box<dyn Iterator<Item = &[f64; 2]>> = if pass == 0 {
+            Box::new(p.iter())
+        } else {
+            Box::new(p.iter().rev())
+        };
+        for &q in iter {
+            while h.len() >= start + 2 && cross(h[h.len() - 2], h[h.len() - 1], q) <= 0.0 {
+                h.pop();
+            }
+            h.push(q);
+        }
+        h.pop();
+    }
+    h
+}
+
 /// The outline is acceptable: simple, counter-clockwise, of about the alpha outline's area and
 /// nowhere far from it (it may cut across notches of the alpha outline at gaps in the walls).
 fn acceptable(c: &[[f64; 2]], l: &[[f64; 2]], reach: f64) -> bool {
@@ -614,19 +721,6 @@ pub(crate) fn vectorize(pts: &Prepared, outline: &[[f64; 2]], opts: &ContourOpti
             match build(&mut prims, &l, tol) {
                 Ok(segs) => {
                     let c = sample(&segs);
-                    if std::env::var("CONTOUR_DEBUG").is_ok() {
-                        eprintln!(
-                            "vectorized: {} prims, {} segs, area {:.4}, simple {}, H {:.4}",
-                            prims.len(),
-                            segs.len(),
-                            metrics::area(&c),
-                            metrics::is_simple(&c),
-                            metrics::hausdorff(&c, &l, 0.05)
-                        );
-                        for p in prims.iter() {
-                            eprintln!("  {:?} len {} support {}", p.geom, p.len, p.support.len());
-                        }
-                    }
                     if acceptable(&c, &l, reach) {
                         return Ok(Vectorized {
                             contour: c,
@@ -648,13 +742,22 @@ pub(crate) fn vectorize(pts: &Prepared, outline: &[[f64; 2]], opts: &ContourOpti
             }
         }
     }
-    // Fallback: the Douglas–Peucker polygon, else the alpha outline itself.
+    // Fallback: the Douglas–Peucker polygon, else the alpha outline itself with its pinches cut
+    // off, else its convex hull: whatever is returned is simple and counter-clockwise.
     let breaks = dp_closed(&l, tol);
     let poly: Vec<[f64; 2]> = breaks.iter().map(|i| l[*i]).collect();
-    let c = if poly.len() >= 3 && metrics::is_simple(&poly) && metrics::area(&poly) > 0.0 {
+    let good = |c: &[[f64; 2]]| c.len() >= 3 && metrics::is_simple(c) && metrics::area(c) > 0.0;
+    let c = if good(&poly) {
         poly
-    } else {
+    } else if good(&l) {
         l
+    } else {
+        let unpinched = largest_loop(&l);
+        if good(&unpinched) {
+            unpinched
+        } else {
+            convex_hull(&l)
+        }
     };
     let segs = (0..c.len())
         .map(|i| Segment::Line {

@@ -1238,3 +1238,70 @@ fn pick_station(d: &Design, rng: &mut Rng, around: V2, spread: V2, hmax: f64) ->
     }
     last
 }
+
+/// A cable with a prescribed duct entry and exit (street networks: the ducts of neighbouring
+/// wells must line up). `lateral` is the offset (m) left of each arm's outward direction at its end
+/// wall, `height` the centreline height above the floor there.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CableSpec {
+    pub arms: [usize; 2],
+    pub lateral: [f64; 2],
+    pub height: [f64; 2],
+    pub radius: f64,
+}
+
+/// Replaces the design's cables by cables through the given ducts (hanging between them, routed like
+/// the generator's own). Returns, per spec, the index of the placed cable, or None when no route
+/// fits the chamber.
+pub fn place_fixed_cables(d: &mut Design, specs: &[CableSpec], seed: u64) -> Vec<Option<usize>> {
+    d.cables.clear();
+    let mut rng = Rng::stream(seed, 40);
+    let mut placed = Vec::with_capacity(specs.len());
+    for sp in specs {
+        let [a, b] = sp.arms;
+        if a >= d.arms.len() || b >= d.arms.len() || a == b {
+            placed.push(None);
+            continue;
+        }
+        let mut got = None;
+        for attempt in 0..24 {
+            let rp = 0.45 + 0.05 * attempt as f64;
+            let jog = (
+                (25.0 + (attempt % 6) as f64 * 5.0).to_radians(),
+                0.2 + 0.1 * (attempt % 7) as f64,
+            );
+            let Some(plan) = plan_path(d, a, b, sp.lateral[0], sp.lateral[1], rp, jog) else {
+                continue;
+            };
+            let s = arc_lengths2(&plan);
+            let Some(&total) = s.last() else { continue };
+            let (z0, z1) = (sp.height[0], sp.height[1]);
+            let rv = rng.range(0.6, 1.2);
+            let c1 = WALL_DEPTH + 0.3;
+            let c2 = total - WALL_DEPTH - 0.3;
+            if c2 <= c1 + 0.1 {
+                continue;
+            }
+            let ctrl = vec![v2(0.0, z0), v2(c1, z0), v2(c2, z1), v2(total, z1)];
+            let Some(f) = fillet(&ctrl, &[rv, rv], PLAN_STEP) else {
+                continue;
+            };
+            let Some(prof) = Profile::new(f) else { continue };
+            let route = Route {
+                z: s.iter().map(|&si| prof.z(si)).collect(),
+                plan,
+                arms: [a, b],
+                mode: Mode::Hanging,
+                radius: sp.radius,
+                rack_line: None,
+            };
+            if let Some(c) = accept(d, &route, None) {
+                got = Some(d.cables.len());
+                d.cables.push(c);
+                break;
+            }
+        }
+        placed.push(got);
+    }
+    placed
+}
