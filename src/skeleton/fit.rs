@@ -93,9 +93,16 @@ fn seed_circle(q: &[[f64; 2]], fp: &FitParams, rng: &mut crate::rng::Rng) -> Opt
         if c.r < 0.7 * fp.r_min || c.r > 1.3 * fp.r_max {
             continue;
         }
+        // |‖p − c‖ − r| < ε without a square root: (r − ε)² < ‖p − c‖² < (r + ε)².
+        let lo = (c.r - fp.eps).max(0.0).powi(2);
+        let hi = (c.r + fp.eps).powi(2);
         let cnt = q
             .iter()
-            .filter(|p| ((p[0] - c.c[0]).hypot(p[1] - c.c[1]) - c.r).abs() < fp.eps)
+            .filter(|p| {
+                let (dx, dy) = (p[0] - c.c[0], p[1] - c.c[1]);
+                let d2 = dx * dx + dy * dy;
+                d2 > lo && d2 < hi
+            })
             .count();
         if best.is_none_or(|(k, _)| cnt > k) {
             best = Some((cnt, c));
@@ -109,7 +116,8 @@ fn seed_circle(q: &[[f64; 2]], fp: &FitParams, rng: &mut crate::rng::Rng) -> Opt
     let mut res: Vec<(f64, f64)> = q
         .iter()
         .filter_map(|p| {
-            let e = (p[0] - out.0.c[0]).hypot(p[1] - out.0.c[1]) - out.0.r;
+            let (dx, dy) = (p[0] - out.0.c[0], p[1] - out.0.c[1]);
+            let e = (dx * dx + dy * dy).sqrt() - out.0.r;
             (e.abs() < 1.5 * fp.eps).then(|| ((p[1] - out.0.c[1]).atan2(p[0] - out.0.c[0]), e))
         })
         .collect();
@@ -161,7 +169,10 @@ fn fit_seed(pts: &[V3], index: &SpatialIndex, s: usize, fp: &FitParams) -> Optio
         let inl: Vec<usize> = nb
             .iter()
             .zip(&q)
-            .filter(|(_, w)| ((w[0] - c.c[0]).hypot(w[1] - c.c[1]) - c.r).abs() < 1.5 * fp.eps)
+            .filter(|(_, w)| {
+                let (dx, dy) = (w[0] - c.c[0], w[1] - c.c[1]);
+                ((dx * dx + dy * dy).sqrt() - c.r).abs() < 1.5 * fp.eps
+            })
             .map(|(j, _)| *j)
             .collect();
         result = Some((c, rms, n_in, u, v, inl.clone()));
@@ -175,11 +186,16 @@ fn fit_seed(pts: &[V3], index: &SpatialIndex, s: usize, fp: &FitParams) -> Optio
             if inl.len() < 6 || vv[1] > 0.5 * vv[0] {
                 break;
             }
-            d = if dot(ve[0], d) < 0.0 {
+            let nd = if dot(ve[0], d) < 0.0 {
                 scale(ve[0], -1.0)
             } else {
                 ve[0]
             };
+            // The same direction (within ~3°): the second round would repeat the first.
+            if dot(nd, d) > 0.9986 {
+                break;
+            }
+            d = nd;
         }
     }
     let (c, rms, n_in, u, v, inl) = result?;

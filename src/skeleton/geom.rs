@@ -214,7 +214,8 @@ pub fn fit_circle_geometric(
     let mut ss = 0.0;
     let mut n = 0usize;
     for p in pts {
-        let e = ((p[0] - c.c[0]).hypot(p[1] - c.c[1]) - c.r).abs();
+        let (dx, dy) = (p[0] - c.c[0], p[1] - c.c[1]);
+        let e = ((dx * dx + dy * dy).sqrt() - c.r).abs();
         if e < clip {
             ss += e * e;
             n += 1;

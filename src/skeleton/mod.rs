@@ -104,6 +104,18 @@ pub struct CableReport {
     pub branches: usize,
     /// Wall-clock milliseconds per step.
     pub timings: Vec<(&'static str, f64)>,
+    /// Intermediate geometry, for diagnostics.
+    pub debug: CableDebug,
+}
+
+/// Intermediate geometry of one run (medial points, traced branches, joined and refined cables).
+#[derive(Debug, Clone, Default)]
+pub struct CableDebug {
+    pub medial: Vec<fit::AxisPoint>,
+    pub branches: Vec<Vec<V3>>,
+    pub joined: Vec<Vec<V3>>,
+    /// Refined cables before the plausibility filters: centreline, radius, fitted fraction, support.
+    pub refined: Vec<(Vec<V3>, f64, f64, usize)>,
 }
 
 fn validate(opts: &CableOptions) -> Result<()> {
@@ -159,6 +171,7 @@ fn empty_report(params: Option<DerivedParams>, working: usize) -> CableReport {
         skeleton_points: 0,
         branches: 0,
         timings: Vec::new(),
+        debug: CableDebug::default(),
     }
 }
 
@@ -246,12 +259,10 @@ pub fn extract_cables_report(
         // Neighbourhood radius from density: long enough along a cable for its direction and to
         // hold about two dozen points, within physical bounds.
         let rho = (1.2 * d24).clamp((2.0 * opts.min_radius).max(0.1), (2.5 * opts.max_radius).max(0.2));
-        let seed_grid = (1.5 * voxel).max(0.5 * spacing.min(0.03));
-        let seeds: Vec<usize> = if pts.len() <= 12_000 {
-            (0..pts.len()).collect()
-        } else {
-            prep::voxel_representatives(&pts, seed_grid)
-        };
+        let seed_grid = (1.5 * voxel).max(0.5 * spacing.min(0.03)).max(0.01);
+        // One seed per seed-grid cell: on a cable seen at 1–2 cm spacing that is about every
+        // point; dense patches (bracket plates, near-scanner cable stretches) are thinned.
+        let seeds: Vec<usize> = prep::voxel_representatives(&pts, seed_grid);
         let mut fp = fit::FitParams {
             rho,
             r_min: opts.min_radius,
@@ -393,6 +404,15 @@ pub fn extract_cables_report(
     };
     let refined = refine::refine(&joined, &pts, &index, &rp);
     mark("refine");
+    let debug = CableDebug {
+        medial: medial.clone(),
+        branches: branches.iter().map(|b| b.pts.clone()).collect(),
+        joined: joined.iter().map(|c| c.pts.clone()).collect(),
+        refined: refined
+            .iter()
+            .map(|c| (c.pts.clone(), c.radius, c.fitted_fraction, c.support))
+            .collect(),
+    };
     // 6. Plausibility, ladders, walls.
     let height = (ctx.ceiling_z - ctx.floor_z).abs();
     let mut keep: Vec<refine::Refined> = refined
@@ -446,6 +466,7 @@ pub fn extract_cables_report(
         skeleton_points: sk.points.len(),
         branches: branches.len(),
         timings,
+        debug,
     })
 }
 
