@@ -65,12 +65,21 @@ fn diagnose_sample_wells() {
         .ok()
         .map(|s| s.split(',').filter_map(|x| x.parse().ok()).collect())
         .unwrap_or(vec![1, 2, 3]);
-    let points: usize = std::env::var("DIAG_POINTS").ok().and_then(|s| s.parse().ok()).unwrap_or(60_000);
-    let (mut cnt_err, mut exact, mut cov_sum, mut cov_n, mut ghost_sum, mut wells, mut cpu_sum) =
-        (0usize, 0usize, 0.0, 0usize, 0.0, 0usize, 0.0);
+    let points: usize = std::env::var("DIAG_POINTS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(60_000);
+    let (mut cnt_err, mut exact, mut cov_sum, mut cov_n, mut ghost_sum, mut wells, mut cpu_sum, mut obs_sum) =
+        (0usize, 0usize, 0.0, 0usize, 0.0, 0usize, 0.0, 0.0);
     for kind in WellKind::SAMPLE_KINDS {
         for &seed in &seeds {
-            let s = generate(&SampleOptions { kind, seed, points, ..Default::default() }).unwrap();
+            let s = generate(&SampleOptions {
+                kind,
+                seed,
+                points,
+                ..Default::default()
+            })
+            .unwrap();
             let lab = s.cloud.extra("label").unwrap();
             let inst = s.cloud.extra("instance").unwrap();
             let mut per_label = [0usize; 10];
@@ -89,7 +98,10 @@ fn diagnose_sample_wells() {
             let interior_all = &s.cloud.positions;
             let o = &s.truth.outline;
             let segments = (0..o.len())
-                .map(|i| Segment::Line { start: o[i], end: o[(i + 1) % o.len()] })
+                .map(|i| Segment::Line {
+                    start: o[i],
+                    end: o[(i + 1) % o.len()],
+                })
                 .collect();
             let ctx = CableContext {
                 floor_z: s.truth.floor_z,
@@ -130,7 +142,10 @@ fn diagnose_sample_wells() {
                 rep.cables.len(),
                 s.truth.cables.len(),
                 m.ghost_fraction,
-                rep.timings.iter().map(|t| format!("{}:{:.0}", t.0, t.1)).collect::<Vec<_>>()
+                rep.timings
+                    .iter()
+                    .map(|t| format!("{}:{:.0}", t.0, t.1))
+                    .collect::<Vec<_>>()
             );
             wells += 1;
             cnt_err += m.found_count.abs_diff(m.true_count);
@@ -147,11 +162,17 @@ fn diagnose_sample_wells() {
                 .iter()
                 .filter(|a| {
                     s.truth.cables.iter().all(|t| {
-                        t.centerline.windows(2).all(|w| point_segment(a.p, w[0], w[1]).0 > 0.03)
+                        t.centerline
+                            .windows(2)
+                            .all(|w| point_segment(a.p, w[0], w[1]).0 > 0.03)
                     })
                 })
                 .count();
-            eprintln!("   medial {} ghost-medial {}", rep.debug.medial.len(), ghost_medial);
+            eprintln!(
+                "   medial {} ghost-medial {}",
+                rep.debug.medial.len(),
+                ghost_medial
+            );
             for (ci, t) in s.truth.cables.iter().enumerate() {
                 let n = inst
                     .iter()
@@ -165,7 +186,11 @@ fn diagnose_sample_wells() {
                     .debug
                     .medial
                     .iter()
-                    .filter(|a| t.centerline.windows(2).any(|w| point_segment(a.p, w[0], w[1]).0 < 0.015))
+                    .filter(|a| {
+                        t.centerline
+                            .windows(2)
+                            .any(|w| point_segment(a.p, w[0], w[1]).0 < 0.015)
+                    })
                     .count();
                 let own: Vec<V3> = inst
                     .iter()
@@ -175,6 +200,7 @@ fn diagnose_sample_wells() {
                     .map(|(_, p)| *p)
                     .collect();
                 let (obs, run) = observed(&t.centerline, t.radius + 0.02, &own);
+                obs_sum += obs;
                 let sc = &m.cables[ci];
                 eprintln!(
                     "   {} r={:.0}mm {} len={:.2} gap={:.2} touch={:?} pts={} ({:.0}/m) observed {:.2} longest-unseen {:.2} medial={} | cov medial {:.2} branch {:.2} joined {:.2} refined {:.2} final {:.2} pieces {} err {:.1}mm dr {:.1}mm",
@@ -199,14 +225,74 @@ fn diagnose_sample_wells() {
                     sc.radius_error * 1000.0,
                 );
             }
-            let ilab: Vec<u8> = lab.iter().zip(&keep).filter(|x| *x.1).map(|x| *x.0 as u8).collect();
+            // Each found cable: which true cable it follows and over which arc-length range.
+            for c in &rep.cables {
+                let rs = resample(&c.centerline, 0.05);
+                let mut best: Option<(usize, usize)> = None;
+                for (ti, t) in s.truth.cables.iter().enumerate() {
+                    let k = rs
+                        .iter()
+                        .filter(|p| {
+                            t.centerline
+                                .windows(2)
+                                .any(|w| point_segment(**p, w[0], w[1]).0 < 0.03)
+                        })
+                        .count();
+                    if k > 0 && best.is_none_or(|b| k > b.1) {
+                        best = Some((ti, k));
+                    }
+                }
+                let Some((ti, k)) = best else {
+                    eprintln!(
+                        "   FOUND {} len {:.2} r {:.3}: no true cable",
+                        c.id, c.length, c.radius
+                    );
+                    continue;
+                };
+                let t = &s.truth.cables[ti];
+                let arc = |p: V3| {
+                    let mut acc = 0.0;
+                    let mut bestd = f64::INFINITY;
+                    let mut bests = 0.0;
+                    for w in t.centerline.windows(2) {
+                        let (d, u) = point_segment(p, w[0], w[1]);
+                        if d < bestd {
+                            bestd = d;
+                            bests = acc + u * dist(w[0], w[1]);
+                        }
+                        acc += dist(w[0], w[1]);
+                    }
+                    bests
+                };
+                eprintln!(
+                    "   FOUND {} len {:.2} r {:.3} on {} ({:.0}%) s {:.2}..{:.2} walls {:?}",
+                    c.id,
+                    c.length,
+                    c.radius,
+                    t.id,
+                    100.0 * k as f64 / rs.len() as f64,
+                    arc(c.centerline[0]),
+                    arc(c.centerline[c.centerline.len() - 1]),
+                    c.ends.iter().map(|e| e.wall).collect::<Vec<_>>()
+                );
+            }
+            let ilab: Vec<u8> = lab
+                .iter()
+                .zip(&keep)
+                .filter(|x| *x.1)
+                .map(|x| *x.0 as u8)
+                .collect();
             let iidx = wellbim::cloud::SpatialIndex::new(&interior.positions);
             for c in &rep.cables {
                 let rs = resample(&c.centerline, 0.02);
                 let ghost = rs
                     .iter()
                     .filter(|p| {
-                        s.truth.cables.iter().all(|t| t.centerline.windows(2).all(|w| point_segment(**p, w[0], w[1]).0 > 0.03))
+                        s.truth.cables.iter().all(|t| {
+                            t.centerline
+                                .windows(2)
+                                .all(|w| point_segment(**p, w[0], w[1]).0 > 0.03)
+                        })
                     })
                     .count() as f64
                     / rs.len().max(1) as f64;
@@ -228,7 +314,11 @@ fn diagnose_sample_wells() {
                     c.length,
                     c.radius,
                     ghost,
-                    h.iter().enumerate().filter(|x| *x.1 > 0).map(|(l, n)| format!("{}={}", label::NAMES[l], n)).collect::<Vec<_>>(),
+                    h.iter()
+                        .enumerate()
+                        .filter(|x| *x.1 > 0)
+                        .map(|(l, n)| format!("{}={}", label::NAMES[l], n))
+                        .collect::<Vec<_>>(),
                     c.centerline[0][2],
                     c.centerline[c.centerline.len() - 1][2]
                 );
@@ -241,18 +331,31 @@ fn diagnose_sample_wells() {
                 let ghost = resample(c, 0.02)
                     .iter()
                     .filter(|p| {
-                        s.truth.cables.iter().all(|t| t.centerline.windows(2).all(|w| point_segment(**p, w[0], w[1]).0 > 0.03))
+                        s.truth.cables.iter().all(|t| {
+                            t.centerline
+                                .windows(2)
+                                .all(|w| point_segment(**p, w[0], w[1]).0 > 0.03)
+                        })
                     })
                     .count() as f64
                     / resample(c, 0.02).len().max(1) as f64;
-                eprintln!("     refined len {:.2} r {:.3} fitted {:.2} support {} ({:.0}/m) ghost {:.2}", l, r, f, sup, *sup as f64 / l.max(1e-3), ghost);
+                eprintln!(
+                    "     refined len {:.2} r {:.3} fitted {:.2} support {} ({:.0}/m) ghost {:.2}",
+                    l,
+                    r,
+                    f,
+                    sup,
+                    *sup as f64 / l.max(1e-3),
+                    ghost
+                );
             }
         }
     }
     eprintln!(
-        "SUMMARY wells {wells}: exact count {exact}, |count error| {cnt_err}, mean coverage {:.3}, mean ghosts {:.3}, mean cpu {:.0} ms",
+        "SUMMARY wells {wells}: exact count {exact}, |count error| {cnt_err}, mean coverage {:.3}, mean ghosts {:.3}, mean cpu {:.0} ms, mean observed (ceiling) {:.3}",
         cov_sum / cov_n.max(1) as f64,
         ghost_sum / wells.max(1) as f64,
-        cpu_sum / wells.max(1) as f64
+        cpu_sum / wells.max(1) as f64,
+        obs_sum / cov_n.max(1) as f64
     );
 }

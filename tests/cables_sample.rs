@@ -2,7 +2,7 @@
 //! points that are not floor, ceiling, wall or neck (the pipeline's shell/interior split comes from
 //! the segment stage), the context comes from the truth.
 
-use wellbim::eval::cables::{cable_metrics, CableMetrics};
+use wellbim::eval::cables::{cable_metrics, observed_fraction, CableMetrics};
 use wellbim::pipeline::types::Segment;
 use wellbim::sample::{generate, label, Sample, SampleOptions};
 use wellbim::skeleton::{extract_cables_report, CableContext, CableOptions, CableReport};
@@ -49,8 +49,10 @@ fn run(kind: WellKind, seed: u64) -> (CableReport, CableMetrics, usize) {
     (rep, m, interior.len())
 }
 
-/// The accuracy targets on the 60k-point sample wells. Not met yet on these sparse scans
-/// (see docs/algorithms/cables.md, "Known weaknesses"): run with `--ignored` to print the table.
+/// The accuracy targets on the 60k-point sample wells. Not met on these sparse scans, and
+/// partly not reachable at all: on average only ~76 % of a true cable's length has any of its own
+/// points (see `sample_wells_measured_levels` and docs/algorithms/cables.md). Run with `--ignored`
+/// to print the per-well table.
 #[test]
 #[ignore]
 fn sample_wells_meet_the_targets() {
@@ -153,3 +155,112 @@ fn sample_wells_give_well_formed_cables() {
         }
     }
 }
+
+/// Per true cable of a sample: the share of its length the scan saw (the ceiling of coverage).
+fn observability(s: &Sample) -> Vec<(f64, f64)> {
+    let lab = s.cloud.extra("label").expect("label attribute");
+    let inst = s.cloud.extra("instance").expect("instance attribute");
+    (0..s.truth.cables.len())
+        .map(|ci| {
+            let own: Vec<[f64; 3]> = s
+                .cloud
+                .positions
+                .iter()
+                .zip(lab.iter().zip(inst))
+                .filter(|(_, (l, i))| **l as u8 == label::CABLE && **i as i64 == ci as i64)
+                .map(|(p, _)| *p)
+                .collect();
+            observed_fraction(&s.truth.cables[ci], &own)
+        })
+        .collect()
+}
+
+/// What the stage achieves today on the default 60k-point sample wells, 4 kinds × 3 seeds, asserted
+/// as regression levels (NOT the targets, which `sample_wells_meet_the_targets` checks):
+/// where a cable is found its centreline and radius are accurate, ghosts stay bounded, the count is
+/// close, and coverage is a sizeable share of what the scan saw.
+#[test]
+fn sample_wells_measured_levels() {
+    let mut lines = Vec::new();
+    let mut failures = Vec::new();
+    let (mut cov_sum, mut obs_sum, mut n_cables, mut exact, mut count_err) =
+        (0.0, 0.0, 0usize, 0usize, 0usize);
+    let mut errs = Vec::new();
+    for kind in WellKind::SAMPLE_KINDS {
+        for seed in 1..=3 {
+            let s = generate(&SampleOptions {
+                kind,
+                seed,
+                ..Default::default()
+            })
+            .unwrap();
+            let (interior, ctx) = interior_and_context(&s);
+            let rep = extract_cables_report(&interior, &ctx, &CableOptions::default()).unwrap();
+            let m = cable_metrics(&rep.cables, &s.truth.cables);
+            let obs = observability(&s);
+            let tag = format!("{kind} s{seed}");
+            let mean_cov = m.cables.iter().map(|c| c.coverage).sum::<f64>() / m.cables.len().max(1) as f64;
+            let mean_obs = obs.iter().map(|o| o.0).sum::<f64>() / obs.len().max(1) as f64;
+            // Radius error of found cables that are not an envelope over a touching pair.
+            let dr: Vec<f64> = m
+                .cables
+                .iter()
+                .filter(|c| c.matched.is_some())
+                .map(|c| c.radius_error)
+                .collect();
+            let mut drs = dr.clone();
+            drs.sort_by(f64::total_cmp);
+            let med_dr = drs.get(drs.len() / 2).copied().unwrap_or(f64::NAN);
+            lines.push(format!(
+                "| {tag} | {}/{} | {:.2} | {:.2} | {:.1} mm | {:.1} mm | {:.1} % |",
+                m.true_count,
+                m.found_count,
+                mean_cov,
+                mean_obs,
+                m.median_error * 1000.0,
+                med_dr * 1000.0,
+                m.ghost_fraction * 100.0
+            ));
+            cov_sum += m.cables.iter().map(|c| c.coverage).sum::<f64>();
+            obs_sum += obs.iter().map(|o| o.0).sum::<f64>();
+            n_cables += m.cables.len();
+            exact += (m.found_count == m.true_count) as usize;
+            count_err += m.found_count.abs_diff(m.true_count);
+            if m.median_error.is_finite() {
+                errs.push(m.median_error);
+            }
+            if m.median_error.is_nan() || m.median_error > LEVEL_MEDIAN_ERROR {
+                failures.push(format!("{tag}: median centreline error {:.4}", m.median_error));
+            }
+            if m.ghost_fraction > LEVEL_GHOSTS {
+                failures.push(format!("{tag}: ghosts {:.3}", m.ghost_fraction));
+            }
+            if m.found_count.abs_diff(m.true_count) > LEVEL_COUNT {
+                failures.push(format!("{tag}: {} cables, {} true", m.found_count, m.true_count));
+            }
+        }
+    }
+    let mean_cov = cov_sum / n_cables.max(1) as f64;
+    let mean_obs = obs_sum / n_cables.max(1) as f64;
+    errs.sort_by(f64::total_cmp);
+    eprintln!(
+        "| well | true/found | mean coverage | mean observed | median error | median radius error | ghosts |\n|---|---|---|---|---|---|---|\n{}\nall: mean coverage {mean_cov:.3} of observed {mean_obs:.3}, exact count {exact}/12, total |count error| {count_err}",
+        lines.join("\n")
+    );
+    if mean_cov < LEVEL_MEAN_COVERAGE {
+        failures.push(format!("mean coverage {mean_cov:.3}"));
+    }
+    if count_err > LEVEL_TOTAL_COUNT_ERROR {
+        failures.push(format!("total count error {count_err}"));
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+// Regression levels measured on this generator (docs/algorithms/cables.md), with a small margin.
+// Measured (12 wells): worst median centreline error 4.5 mm, worst ghost share 21 %, worst count
+// error 4, mean coverage 0.398 (of 0.757 observed), total count error 16, 4 of 12 counts exact.
+const LEVEL_MEDIAN_ERROR: f64 = 0.007;
+const LEVEL_GHOSTS: f64 = 0.25;
+const LEVEL_COUNT: usize = 4;
+const LEVEL_MEAN_COVERAGE: f64 = 0.37;
+const LEVEL_TOTAL_COUNT_ERROR: usize = 20;

@@ -167,3 +167,27 @@ impl CableMetrics {
         s
     }
 }
+
+/// How much of a true cable the scan actually saw: the fraction of its length (1 cm samples, gaps
+/// included) with one of its own surface points within `radius + 2 cm` of the axis, and the longest
+/// unseen stretch (metres). No method can cover what was never scanned (a cable hidden behind its
+/// touching partner, or outside the scanner's field of view), so this is the ceiling of `coverage`.
+pub fn observed_fraction(truth: &TruthCable, own_points: &[V3]) -> (f64, f64) {
+    let samples = resample(&truth.centerline, 0.01);
+    if own_points.is_empty() || samples.is_empty() {
+        return (0.0, polyline_length(&truth.centerline));
+    }
+    let idx = crate::cloud::SpatialIndex::new(own_points);
+    let tol = truth.radius + 0.02;
+    let (mut hit, mut run, mut longest) = (0usize, 0.0f64, 0.0f64);
+    for p in &samples {
+        if idx.nearest_one(p).is_some_and(|(_, d)| d < tol) {
+            hit += 1;
+            run = 0.0;
+        } else {
+            run += 0.01;
+            longest = longest.max(run);
+        }
+    }
+    (hit as f64 / samples.len() as f64, longest)
+}

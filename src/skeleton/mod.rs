@@ -443,6 +443,7 @@ pub fn extract_cables_report(
         (c.support as f64) / len >= 10.0 && 4 * inside <= c.support
     });
     drop_ladders(&mut keep, height);
+    let keep = join_fragments(keep, opts, h);
     let z_range = if ctx.ceiling_z > ctx.floor_z {
         [ctx.floor_z, ctx.ceiling_z]
     } else {
@@ -508,6 +509,167 @@ fn drop_ladders(cables: &mut Vec<refine::Refined>, height: f64) {
         i += 1;
         k
     });
+}
+
+/// Second, stricter join on the refined (on-axis) cables: a cable hidden over more than the
+/// skeleton bridge (behind another cable, out of the scanner's view) comes out in collinear pieces.
+/// Pieces that retrace a longer one (a second trace along the same cable) are dropped first. Two
+/// ends are joined when they face each other along a nearly straight chord (each end tangent within
+/// 15° of it, and not offset like an S: cables lying side by side are), the radii agree, and the gap
+/// is at most `4 · max_gap`; gaps up to the skeleton bridge length use the same circular-bend test
+/// as the skeleton join. Greedy by cost, no loops, one partner per end.
+fn join_fragments(cables: Vec<refine::Refined>, opts: &CableOptions, h: f64) -> Vec<refine::Refined> {
+    let cables = drop_duplicates(cables);
+    let n = cables.len();
+    if n < 2 {
+        return cables;
+    }
+    let short = opts.max_gap + 2.0 * h;
+    let long = 4.0 * opts.max_gap;
+    let ends: Vec<[(V3, V3); 2]> = cables
+        .iter()
+        .map(|c| {
+            [
+                (c.pts[0], trace::end_tangent(&c.pts, true, 0.2)),
+                (c.pts[c.pts.len() - 1], trace::end_tangent(&c.pts, false, 0.2)),
+            ]
+        })
+        .collect();
+    let mut cands: Vec<(f64, usize, usize, usize, usize)> = Vec::new();
+    for a in 0..n {
+        for b in (a + 1)..n {
+            let (ra, rb) = (cables[a].radius, cables[b].radius);
+            if (ra - rb).abs() > 0.2 * ra.max(rb) + 0.003 {
+                continue;
+            }
+            for ea in 0..2 {
+                for eb in 0..2 {
+                    let (pa, ta) = ends[a][ea];
+                    let (pb, tb) = ends[b][eb];
+                    let d = dist(pa, pb);
+                    if d > long || d < 1e-6 {
+                        continue;
+                    }
+                    let u = scale(sub(pb, pa), 1.0 / d);
+                    let a1 = dot(ta, u).clamp(-1.0, 1.0).acos();
+                    let a2 = dot(tb, scale(u, -1.0)).clamp(-1.0, 1.0).acos();
+                    // Offsets of each end from the other's tangent line: on one smooth bend they
+                    // point the same way; opposite (an S) means two parallel cables side by side.
+                    let w = sub(pb, pa);
+                    let la = sub(w, scale(ta, dot(w, ta)));
+                    let lb = sub(scale(w, -1.0), scale(tb, dot(scale(w, -1.0), tb)));
+                    let s_shape = norm(la) > 0.03 && norm(lb) > 0.03 && dot(la, lb) < 0.0;
+                    let straight = a1 < 15f64.to_radians() && a2 < 15f64.to_radians() && !s_shape;
+                    let bend = d <= short
+                        && a1 < 60f64.to_radians()
+                        && a2 < 60f64.to_radians()
+                        && (a1 - a2).abs() < 25f64.to_radians();
+                    if straight || bend {
+                        cands.push((d / long + a1 + a2, a, ea, b, eb));
+                    }
+                }
+            }
+        }
+    }
+    if cands.is_empty() {
+        return cables;
+    }
+    cands.sort_by(|x, y| {
+        x.0.total_cmp(&y.0)
+            .then((x.1, x.2, x.3, x.4).cmp(&(y.1, y.2, y.3, y.4)))
+    });
+    let mut parent: Vec<usize> = (0..n).collect();
+    fn root(p: &mut [usize], mut i: usize) -> usize {
+        while p[i] != i {
+            p[i] = p[p[i]];
+            i = p[i];
+        }
+        i
+    }
+    let mut link: Vec<[Option<(usize, usize)>; 2]> = vec![[None, None]; n];
+    for (_, a, ea, b, eb) in cands {
+        if link[a][ea].is_some() || link[b][eb].is_some() {
+            continue;
+        }
+        let (ra, rb) = (root(&mut parent, a), root(&mut parent, b));
+        if ra == rb {
+            continue;
+        }
+        parent[ra] = rb;
+        link[a][ea] = Some((b, eb));
+        link[b][eb] = Some((a, ea));
+    }
+    let mut visited = vec![false; n];
+    let mut out = Vec::new();
+    for start in 0..n {
+        if visited[start] {
+            continue;
+        }
+        let e_in = if link[start][0].is_none() {
+            0
+        } else if link[start][1].is_none() {
+            1
+        } else {
+            continue;
+        };
+        let (mut pts, mut rl, mut fl, mut len, mut support) = (Vec::<V3>::new(), 0.0, 0.0, 0.0, 0usize);
+        let (mut c, mut e) = (start, e_in);
+        loop {
+            visited[c] = true;
+            let k = &cables[c];
+            let seq: Vec<V3> = if e == 0 {
+                k.pts.clone()
+            } else {
+                k.pts.iter().rev().copied().collect()
+            };
+            if let Some(&last) = pts.last() {
+                let t_prev = trace::end_tangent(&pts, false, 0.2);
+                let t_in = ends[c][e].1;
+                pts.extend(trace::bridge_points(last, t_prev, seq[0], t_in, 0.02));
+            }
+            let l = polyline_length(&seq).max(1e-3);
+            rl += k.radius * l;
+            fl += k.fitted_fraction * l;
+            len += l;
+            support += k.support;
+            pts.extend(seq);
+            match link[c][1 - e] {
+                Some((c2, e2)) if !visited[c2] => {
+                    c = c2;
+                    e = e2;
+                }
+                _ => break,
+            }
+        }
+        out.push(refine::Refined {
+            pts,
+            radius: rl / len,
+            fitted_fraction: fl / len,
+            support,
+        });
+    }
+    out
+}
+
+/// Drops a piece when most of it (60 %) lies on a longer piece's axis (within max(1.5 cm, R/2)).
+fn drop_duplicates(mut cables: Vec<refine::Refined>) -> Vec<refine::Refined> {
+    cables.sort_by(|a, b| polyline_length(&b.pts).total_cmp(&polyline_length(&a.pts)));
+    let mut kept: Vec<refine::Refined> = Vec::with_capacity(cables.len());
+    for c in cables {
+        let tol = (0.5 * c.radius).max(0.015);
+        let dup = kept.iter().any(|k| {
+            let on = c
+                .pts
+                .iter()
+                .filter(|p| k.pts.windows(2).any(|w| point_segment(**p, w[0], w[1]).0 < tol))
+                .count();
+            10 * on >= 6 * c.pts.len()
+        });
+        if !dup {
+            kept.push(c);
+        }
+    }
+    kept
 }
 
 fn snap_radius(r: f64, opts: &CableOptions) -> f64 {
