@@ -26,6 +26,15 @@ fn cover(truth: &[V3], tol: f64, sets: &[Vec<V3>], polyline: bool) -> f64 {
     hit as f64 / s.len().max(1) as f64
 }
 
+/// Options under test: the defaults, `DIAG_MINLEN` overrides `min_length`.
+fn diag_opts() -> CableOptions {
+    let mut o = CableOptions::default();
+    if let Some(v) = std::env::var("DIAG_MINLEN").ok().and_then(|v| v.parse().ok()) {
+        o.min_length = v;
+    }
+    o
+}
+
 /// Process CPU time (all threads), milliseconds.
 fn cpu_ms() -> f64 {
     let s = std::fs::read_to_string("/proc/self/stat").unwrap_or_default();
@@ -111,17 +120,17 @@ fn diagnose_sample_wells() {
                 neck: Some(s.truth.neck),
                 spacing: 0.0,
             };
-            let rep = extract_cables_report(&interior, &ctx, &CableOptions::default()).unwrap();
+            let rep = extract_cables_report(&interior, &ctx, &diag_opts()).unwrap();
             if std::env::var("DIAG_PROFILE").is_ok() {
                 for _ in 0..20 {
-                    let _ = extract_cables_report(&interior, &ctx, &CableOptions::default()).unwrap();
+                    let _ = extract_cables_report(&interior, &ctx, &diag_opts()).unwrap();
                 }
                 continue;
             }
             let c0 = cpu_ms();
             let t0 = std::time::Instant::now();
             for _ in 0..3 {
-                let _ = extract_cables_report(&interior, &ctx, &CableOptions::default()).unwrap();
+                let _ = extract_cables_report(&interior, &ctx, &diag_opts()).unwrap();
             }
             cpu_sum += (cpu_ms() - c0) / 3.0;
             eprintln!(
