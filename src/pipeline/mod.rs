@@ -15,7 +15,7 @@ use crate::filter::{
 };
 use crate::io;
 use crate::progress::Progress;
-use crate::segment::{segment, SegmentOptions, Segmentation};
+use crate::segment::{footprint, segment, Footprint, FootprintParams, SegmentOptions, Segmentation};
 use crate::skeleton::{self, CableContext, CableOptions};
 use std::path::Path;
 use std::time::Instant;
@@ -30,6 +30,9 @@ pub struct ReconstructOptions {
     pub voxel: VoxelOptions,
     pub segment: SegmentOptions,
     pub contour: ContourOptions,
+    /// The footprint (region the walls enclose) that completes the floor and wall points handed to
+    /// the contour; `None` hands them over as segmentation found them.
+    pub footprint: Option<FootprintOptions>,
     pub cables: CableOptions,
     /// Run the cables stage after the chamber (on the interior points).
     pub run_cables: bool,
@@ -43,6 +46,7 @@ impl Default for ReconstructOptions {
             voxel: VoxelOptions::default(),
             segment: SegmentOptions::default(),
             contour: ContourOptions::default(),
+            footprint: Some(FootprintOptions::default()),
             cables: CableOptions::default(),
             run_cables: true,
         }
@@ -57,6 +61,58 @@ impl ReconstructOptions {
             ..Default::default()
         }
     }
+}
+
+/// How the footprint completes the contour's input (see [`crate::segment::footprint`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct FootprintOptions {
+    pub params: FootprintParams,
+    /// Points within this distance (metres) of the floor or ceiling plane are not wall points; the
+    /// footprint takes points up to this far below the floor / above the ceiling.
+    pub band: f64,
+    /// Points of the raw scan this deep (metres) or less inside the footprint are wall points.
+    pub wall_depth: f64,
+}
+
+impl Default for FootprintOptions {
+    fn default() -> Self {
+        FootprintOptions {
+            params: FootprintParams::default(),
+            band: 0.03,
+            wall_depth: 0.045,
+        }
+    }
+}
+
+/// The contour's input completed by the footprint: the footprint's cells as floor samples, and the
+/// points of the raw scan (between floor and ceiling) along its edge as wall points.
+fn footprint_input(
+    raw: &PointCloud,
+    seg: &Segmentation,
+    o: &FootprintOptions,
+) -> Option<(Footprint, Vec<[f64; 2]>, Vec<[f64; 2]>)> {
+    let mut xy = Vec::with_capacity(raw.len());
+    let mut mid = Vec::with_capacity(raw.len());
+    for p in &raw.positions {
+        let df = seg.floor.signed_distance(p);
+        let dc = seg.ceiling.signed_distance(p);
+        if df >= -o.band && dc <= o.band {
+            xy.push([p[0], p[1]]);
+            mid.push(df > 2.0 * o.band && dc < -2.0 * o.band);
+        }
+    }
+    let fp = footprint(&xy, &o.params)?;
+    let floor = fp.samples(1);
+    let walls: Vec<[f64; 2]> = xy
+        .iter()
+        .zip(&mid)
+        .filter(|(q, &m)| {
+            let d = fp.depth_at(**q);
+            m && d > 0.0 && d <= o.wall_depth
+        })
+        .map(|(q, _)| *q)
+        .collect();
+    Some((fp, floor, walls))
 }
 
 /// Everything the pipeline computed, for callers that need more than the JSON result (the SVG plan,
@@ -182,9 +238,17 @@ pub fn reconstruct_detailed(
 
     let bar = progress.stage("contour", 0);
     let t0 = Instant::now();
+    let completed = opts
+        .footprint
+        .as_ref()
+        .and_then(|o| footprint_input(cloud, &seg, o));
+    let (floor_xy, wall_xy) = match &completed {
+        Some((_, f, w)) if w.len() >= 20 => (f.as_slice(), w.as_slice()),
+        _ => (seg.floor_xy.as_slice(), seg.wall_xy.as_slice()),
+    };
     let input = ContourInput {
-        floor: &seg.floor_xy,
-        walls: &seg.wall_xy,
+        floor: floor_xy,
+        walls: wall_xy,
         spacing: seg.spacing,
         neck: seg.neck,
     };
@@ -193,7 +257,7 @@ pub fn reconstruct_detailed(
         &mut stages,
         "contour",
         t0,
-        seg.floor_xy.len() + seg.wall_xy.len(),
+        floor_xy.len() + wall_xy.len(),
         c.contour.len(),
     );
     drop(bar);

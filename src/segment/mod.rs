@@ -8,6 +8,7 @@
 #![allow(clippy::needless_range_loop)] // small fixed-size coordinate loops read best indexed
 
 mod circle;
+pub mod footprint;
 mod linalg;
 mod normals;
 mod pca;
@@ -15,6 +16,7 @@ mod ransac;
 mod walls;
 
 pub use circle::{fit_circle, CircleFit};
+pub use footprint::{footprint, Footprint, FootprintParams};
 pub use normals::{estimate_normals, LocalSurface};
 pub use pca::{principal_axes, wall_yaw, Alignment};
 pub use ransac::{fit_plane, least_squares_plane, Orientation, Plane, PlaneFit, RansacOptions};
