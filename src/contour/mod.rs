@@ -130,7 +130,19 @@ pub fn extract(input: &ContourInput, opts: &ContourOptions) -> Result<ContourRes
     let out = vectorize::vectorize(&pts, &shape.outline, opts)?;
     let o = pts.origin;
     let contour: Vec<[f64; 2]> = out.contour.iter().map(|p| [p[0] + o[0], p[1] + o[1]]).collect();
-    let segments: Vec<Segment> = out.segments.iter().map(|s| s.shifted(o)).collect();
+    let mut segments: Vec<Segment> = out.segments.iter().map(|s| s.shifted(o)).collect();
+    let mut contour = contour;
+    let tidy = tidy_segments(&segments, opts.tolerance * 0.5);
+    if tidy.len() >= 3 && tidy.len() < segments.len() {
+        let mut c = Vec::new();
+        for s in &tidy {
+            s.sample(vectorize::ARC_STEP, &mut c);
+        }
+        if metrics::area(&c) > 0.0 && metrics::is_simple(&c) {
+            contour = c;
+            segments = tidy;
+        }
+    }
     let area = metrics::area(&contour);
     let perimeter = metrics::perimeter_of_segments(&segments);
     let kind = classify_kind(&contour, &segments);
@@ -147,6 +159,58 @@ pub fn extract(input: &ContourInput, opts: &ContourOptions) -> Result<ContourRes
         kind,
         raw: shape.outline.iter().map(|p| [p[0] + o[0], p[1] + o[1]]).collect(),
     })
+}
+
+/// Drops pieces shorter than a millimetre and merges consecutive lines that continue each other
+/// (their shared vertex within `tol` of the line through their outer ends): the vectoriser can
+/// leave a wall split in two by a degenerate piece, and the kind needs whole walls.
+fn tidy_segments(segs: &[Segment], tol: f64) -> Vec<Segment> {
+    let mut v: Vec<Segment> = segs.to_vec();
+    let n0 = v.len();
+    // Degenerate pieces.
+    let mut i = 0;
+    while v.len() > 3 && i < v.len() {
+        if v[i].length() < 1e-3 {
+            let s = v[i].start();
+            v.remove(i);
+            let j = if i < v.len() { i } else { 0 };
+            set_start(&mut v[j], s);
+        } else {
+            i += 1;
+        }
+    }
+    // Collinear lines.
+    let mut changed = true;
+    while changed && v.len() > 3 {
+        changed = false;
+        let n = v.len();
+        for i in 0..n {
+            let j = (i + 1) % n;
+            if let (Segment::Line { start: a, end: m }, Segment::Line { start: _, end: b }) = (&v[i], &v[j]) {
+                let (a, m, b) = (*a, *m, *b);
+                let la = metrics::dist(a, m);
+                let lb = metrics::dist(m, b);
+                let cos =
+                    ((m[0] - a[0]) * (b[0] - m[0]) + (m[1] - a[1]) * (b[1] - m[1])) / (la * lb).max(1e-300);
+                if cos > 0.9986 && metrics::point_segment_dist(m, a, b) <= tol {
+                    v[i] = Segment::Line { start: a, end: b };
+                    v.remove(j);
+                    changed = true;
+                    break;
+                }
+            }
+        }
+    }
+    if v.len() == n0 {
+        return segs.to_vec();
+    }
+    v
+}
+
+fn set_start(s: &mut Segment, p: [f64; 2]) {
+    match s {
+        Segment::Line { start, .. } | Segment::Arc { start, .. } => *start = p,
+    }
 }
 
 fn check_options(o: &ContourOptions) -> Result<()> {

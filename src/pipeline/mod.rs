@@ -86,7 +86,7 @@ impl Default for FootprintOptions {
 
 /// The contour's input completed by the footprint: the footprint's cells as floor samples, and the
 /// points of the raw scan (between floor and ceiling) along its edge as wall points.
-fn footprint_input(
+pub fn footprint_input(
     raw: &PointCloud,
     seg: &Segmentation,
     o: &FootprintOptions,
