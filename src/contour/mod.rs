@@ -201,10 +201,106 @@ fn tidy_segments(segs: &[Segment], tol: f64) -> Vec<Segment> {
             }
         }
     }
+    let v = bridge_junk(v);
     if v.len() == n0 {
         return segs.to_vec();
     }
     v
+}
+
+/// Lines at least this long (metres) are walls for [`bridge_junk`].
+const WALL_LEN: f64 = 0.3;
+
+/// Between two consecutive walls (long lines), short lines and small arcs that are not a fillet
+/// (notches and spikes where a cable or a bracket met the wall, a corner no station saw) are
+/// replaced: by one line when the walls continue each other, else by the walls' intersection.
+fn bridge_junk(v: Vec<Segment>) -> Vec<Segment> {
+    let n = v.len();
+    let is_wall = |s: &Segment| matches!(s, Segment::Line { .. }) && s.length() >= WALL_LEN;
+    let walls: Vec<usize> = (0..n).filter(|&i| is_wall(&v[i])).collect();
+    if walls.len() < 3 {
+        return v;
+    }
+    let dir = |s: &Segment| {
+        let (a, b) = (s.start(), s.end());
+        let l = metrics::dist(a, b).max(1e-300);
+        [(b[0] - a[0]) / l, (b[1] - a[1]) / l]
+    };
+    let mut drop = vec![false; n];
+    let mut new_start: Vec<Option<[f64; 2]>> = vec![None; n];
+    let mut new_end: Vec<Option<[f64; 2]>> = vec![None; n];
+    let mut merged_into: Vec<Option<usize>> = vec![None; n];
+    for w in 0..walls.len() {
+        let (a, b) = (walls[w], walls[(w + 1) % walls.len()]);
+        let junk: Vec<usize> = (1..n).map(|k| (a + k) % n).take_while(|&k| k != b).collect();
+        if junk.is_empty() {
+            continue;
+        }
+        let junk_len: f64 = junk.iter().map(|&k| v[k].length()).sum();
+        let fillet = junk.iter().any(|&k| {
+            matches!(v[k], Segment::Arc { radius, .. } if radius >= 0.05 && v[k].sweep().abs() >= 30f64.to_radians())
+        });
+        if fillet || junk_len > 0.5 || merged_into[a].is_some() {
+            continue;
+        }
+        let (da, db) = (dir(&v[a]), dir(&v[b]));
+        let cross = da[0] * db[1] - da[1] * db[0];
+        let dot = da[0] * db[0] + da[1] * db[1];
+        let (pa, pb) = (v[a].start(), v[b].end());
+        if dot > 0.9976 {
+            // Collinear (within 4°): one line if b's end lies on a's line.
+            let off = (pb[0] - pa[0]) * da[1] - (pb[1] - pa[1]) * da[0];
+            if off.abs() <= 0.03 && b != walls[0] {
+                for &k in &junk {
+                    drop[k] = true;
+                }
+                drop[b] = true;
+                new_end[a] = Some(new_end[b].unwrap_or(pb));
+                merged_into[b] = Some(a);
+            }
+        } else if cross.abs() > 0.17 {
+            // The walls' intersection, when it is near both.
+            let (ea, sb) = (v[a].end(), v[b].start());
+            let t = ((sb[0] - ea[0]) * db[1] - (sb[1] - ea[1]) * db[0]) / cross;
+            let x = [ea[0] + t * da[0], ea[1] + t * da[1]];
+            if metrics::dist(x, ea) <= 0.5 && metrics::dist(x, sb) <= 0.5 {
+                for &k in &junk {
+                    drop[k] = true;
+                }
+                new_end[a] = Some(x);
+                new_start[b] = Some(x);
+            }
+        }
+    }
+    let mut out = Vec::with_capacity(n);
+    for i in 0..n {
+        if drop[i] {
+            continue;
+        }
+        let mut s = v[i].clone();
+        if let Segment::Line { start, end } = &mut s {
+            if let Some(p) = new_start[i] {
+                *start = p;
+            }
+            if let Some(p) = new_end[i] {
+                *end = p;
+            }
+        }
+        out.push(s);
+    }
+    // Joins must stay joined: each start is the previous end.
+    let m = out.len();
+    for i in 0..m {
+        let prev_end = out[(i + m - 1) % m].end();
+        if metrics::dist(prev_end, out[i].start()) > 1e-9 {
+            if let Segment::Line { start, .. } = &mut out[i] {
+                *start = prev_end;
+            } else {
+                return v;
+            }
+        }
+    }
+    out
 }
 
 fn set_start(s: &mut Segment, p: [f64; 2]) {
