@@ -72,9 +72,27 @@ fn heights_floor_and_neck_within_1_cm() {
     );
 }
 
-/// The full issue-3 contour targets. Not met yet (see docs/accuracy.md): run with `--ignored`.
+/// What the contour meets on every kind and seed since the footprint completes its input: IoU
+/// ≥ 0.98 (measured ≥ 0.985), the outline simple and counter-clockwise, its area within 3 % of the
+/// truth.
 #[test]
-#[ignore = "contour targets not met yet; see docs/accuracy.md"]
+fn contour_iou_at_least_0_98_on_every_kind() {
+    let rows = all_cases();
+    for m in &rows {
+        assert!(m.iou >= 0.98, "{}: IoU {:.4}", m.name, m.iou);
+        assert!(
+            m.outline_within >= 0.9,
+            "{}: outline within 3 cm {:.3}",
+            m.name,
+            m.outline_within
+        );
+    }
+}
+
+/// The full issue-3 contour targets. Not all met yet (Hausdorff ≤ 3 cm and the kind fail on about
+/// half the scans, see docs/accuracy.md): run with `--ignored`.
+#[test]
+#[ignore = "Hausdorff <= 3 cm and kind not met on every scan yet; see docs/accuracy.md"]
 fn every_kind_meets_the_targets() {
     let rows = all_cases();
     let t = Targets::default();

@@ -159,7 +159,7 @@ fn edt(seed: &[bool], nx: usize, ny: usize) -> Vec<f64> {
 fn flood_from_border(open: &[bool], nx: usize, ny: usize) -> Vec<bool> {
     let mut out = vec![false; nx * ny];
     let mut stack = Vec::new();
-    let mut push = |c: usize, out: &mut Vec<bool>, stack: &mut Vec<usize>| {
+    let push = |c: usize, out: &mut Vec<bool>, stack: &mut Vec<usize>| {
         if open[c] && !out[c] {
             out[c] = true;
             stack.push(c);
@@ -271,8 +271,7 @@ pub fn footprint(xy: &[[f64; 2]], p: &FootprintParams) -> Option<Footprint> {
     }
     // Squared distance (cells²) to the nearest occupied cell: dilation by r is `d_occ <= r²`.
     let d_occ = edt(&occ, nx, ny);
-    let mut results: Vec<(f64, Vec<bool>, usize)> = Vec::new();
-    for &r in &p.radii {
+    let close = |r: f64| -> (Vec<bool>, usize) {
         let r2 = (r / cell).powi(2);
         let open: Vec<bool> = d_occ.iter().map(|&d| d > r2).collect();
         let outside = flood_from_border(&open, nx, ny);
@@ -281,17 +280,25 @@ pub fn footprint(xy: &[[f64; 2]], p: &FootprintParams) -> Option<Footprint> {
         let mut inside: Vec<bool> = d_out.iter().map(|&d| d > r2).collect();
         largest_region(&mut inside, nx, ny);
         let count = inside.iter().filter(|&&v| v).count();
-        results.push((r, inside, count));
-    }
-    let max_count = results.iter().map(|r| r.2).max().unwrap_or(0);
+        (inside, count)
+    };
+    // The largest radius sets the reference area; then the radii from the smallest up until one
+    // reaches (nearly) that area.
+    let mut radii = p.radii.clone();
+    radii.sort_by(f64::total_cmp);
+    let (big_inside, max_count) = close(rmax);
     if max_count == 0 {
         return None;
     }
-    let k = results
-        .iter()
-        .position(|r| r.2 as f64 >= p.area_share * max_count as f64)
-        .unwrap_or(results.len() - 1);
-    let (radius, inside, count) = results.swap_remove(k);
+    let mut chosen = (rmax, big_inside, max_count);
+    for &r in radii.iter().filter(|&&r| r < rmax) {
+        let (inside, count) = close(r);
+        if count as f64 >= p.area_share * max_count as f64 {
+            chosen = (r, inside, count);
+            break;
+        }
+    }
+    let (radius, inside, count) = chosen;
     let outside: Vec<bool> = inside.iter().map(|v| !v).collect();
     let d = edt(&outside, nx, ny);
     let depth: Vec<f32> = d
