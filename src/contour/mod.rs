@@ -211,9 +211,10 @@ fn tidy_segments(segs: &[Segment], tol: f64) -> Vec<Segment> {
 /// Lines at least this long (metres) are walls for [`bridge_junk`].
 const WALL_LEN: f64 = 0.3;
 
-/// Between two consecutive walls (long lines), short lines and small arcs that are not a fillet
-/// (notches and spikes where a cable or a bracket met the wall, a corner no station saw) are
-/// replaced: by one line when the walls continue each other, else by the walls' intersection.
+/// Between two consecutive walls (long lines) that continue each other (within 4° and 3 cm), short
+/// lines (notches and spikes where a cable or a bracket met the wall) are replaced by one line.
+/// (Replacing short lines between walls at an angle by the walls' intersection would also close
+/// corners no station saw, but it sharpens fillets that came out as short lines: not done.)
 fn bridge_junk(v: Vec<Segment>) -> Vec<Segment> {
     let n = v.len();
     let is_wall = |s: &Segment| matches!(s, Segment::Line { .. }) && s.length() >= WALL_LEN;
@@ -227,7 +228,6 @@ fn bridge_junk(v: Vec<Segment>) -> Vec<Segment> {
         [(b[0] - a[0]) / l, (b[1] - a[1]) / l]
     };
     let mut drop = vec![false; n];
-    let mut new_start: Vec<Option<[f64; 2]>> = vec![None; n];
     let mut new_end: Vec<Option<[f64; 2]>> = vec![None; n];
     let mut merged_into: Vec<Option<usize>> = vec![None; n];
     for w in 0..walls.len() {
@@ -237,14 +237,11 @@ fn bridge_junk(v: Vec<Segment>) -> Vec<Segment> {
             continue;
         }
         let junk_len: f64 = junk.iter().map(|&k| v[k].length()).sum();
-        let fillet = junk.iter().any(|&k| {
-            matches!(v[k], Segment::Arc { radius, .. } if radius >= 0.05 && v[k].sweep().abs() >= 30f64.to_radians())
-        });
-        if fillet || junk_len > 0.5 || merged_into[a].is_some() {
+        let any_arc = junk.iter().any(|&k| matches!(v[k], Segment::Arc { .. }));
+        if any_arc || junk_len > 0.5 || merged_into[a].is_some() {
             continue;
         }
         let (da, db) = (dir(&v[a]), dir(&v[b]));
-        let cross = da[0] * db[1] - da[1] * db[0];
         let dot = da[0] * db[0] + da[1] * db[1];
         let (pa, pb) = (v[a].start(), v[b].end());
         if dot > 0.9976 {
@@ -258,18 +255,6 @@ fn bridge_junk(v: Vec<Segment>) -> Vec<Segment> {
                 new_end[a] = Some(new_end[b].unwrap_or(pb));
                 merged_into[b] = Some(a);
             }
-        } else if cross.abs() > 0.17 {
-            // The walls' intersection, when it is near both.
-            let (ea, sb) = (v[a].end(), v[b].start());
-            let t = ((sb[0] - ea[0]) * db[1] - (sb[1] - ea[1]) * db[0]) / cross;
-            let x = [ea[0] + t * da[0], ea[1] + t * da[1]];
-            if metrics::dist(x, ea) <= 0.5 && metrics::dist(x, sb) <= 0.5 {
-                for &k in &junk {
-                    drop[k] = true;
-                }
-                new_end[a] = Some(x);
-                new_start[b] = Some(x);
-            }
         }
     }
     let mut out = Vec::with_capacity(n);
@@ -278,10 +263,7 @@ fn bridge_junk(v: Vec<Segment>) -> Vec<Segment> {
             continue;
         }
         let mut s = v[i].clone();
-        if let Segment::Line { start, end } = &mut s {
-            if let Some(p) = new_start[i] {
-                *start = p;
-            }
+        if let Segment::Line { end, .. } = &mut s {
             if let Some(p) = new_end[i] {
                 *end = p;
             }

@@ -405,37 +405,6 @@ fn rough_len(p: &Prim, l: &[[f64; 2]]) -> f64 {
         .sum()
 }
 
-/// Pieces at least this long (metres) are walls whenever they are supported at all; shorter ones
-/// must also look like a wall (see [`wall_like`]).
-const STRAIGHT_LEN: f64 = 0.8;
-
-/// A short line piece is a wall of its own when its wall points run all along it (not only at its
-/// ends: a chord across a corner nobody saw) and lie on it (not on an arc it is the chord of).
-fn wall_like(p: &Prim, l: &[[f64; 2]], tol: f64) -> bool {
-    let Geom::Line(line) = p.geom else {
-        return false;
-    };
-    if p.walls == 0 || p.support.is_empty() {
-        return false;
-    }
-    let m = l.len();
-    let (t0, t1) = {
-        let a = line.at(l[p.s % m]);
-        let b = line.at(l[(p.s + p.len) % m]);
-        (a.min(b), a.max(b))
-    };
-    let bins = (((t1 - t0) / 0.04).ceil() as usize).clamp(1, 1000);
-    let mut hit = vec![false; bins];
-    for q in &p.support {
-        let t = line.at(*q);
-        if t >= t0 && t <= t1 {
-            hit[(((t - t0) / (t1 - t0).max(1e-9)) * bins as f64).min(bins as f64 - 1.0) as usize] = true;
-        }
-    }
-    let coverage = hit.iter().filter(|h| **h).count() as f64 / bins as f64;
-    coverage >= 0.5 && line_sigma(&line, &p.support) <= 1.5 * tol
-}
-
 /// Robust standard deviation of the support's distances from a line.
 fn line_sigma(line: &Line, pts: &[[f64; 2]]) -> f64 {
     if pts.is_empty() {
@@ -499,7 +468,6 @@ fn corners_pass(prims: Vec<Prim>, l: &[[f64; 2]], tol: f64) -> Vec<Prim> {
                 && matches!(prims[i].geom, Geom::Line(_))
                 && prims[i].walls >= MIN_SUPPORT
                 && prims[i].walls as f64 / lens[i] >= 0.2 * typical
-                && (lens[i] >= STRAIGHT_LEN || wall_like(&prims[i], l, tol))
         })
         .collect();
     if long.iter().filter(|x| **x).count() < 3 {
@@ -658,53 +626,6 @@ fn build(prims: &mut [Prim], l: &[[f64; 2]], tol: f64) -> std::result::Result<Ve
     Ok(segs)
 }
 
-/// The first pair of segments (by index) whose paths cross, adjacent ones meeting only at their
-/// shared end.
-fn crossing_pair(segs: &[Segment]) -> Option<(usize, usize)> {
-    let n = segs.len();
-    let paths: Vec<Vec<[f64; 2]>> = segs
-        .iter()
-        .map(|s| {
-            let mut v = Vec::new();
-            s.sample(ARC_STEP, &mut v);
-            v.push(s.end());
-            v
-        })
-        .collect();
-    let bbox = |v: &[[f64; 2]]| {
-        v.iter().fold([f64::MAX, f64::MAX, f64::MIN, f64::MIN], |b, q| {
-            [b[0].min(q[0]), b[1].min(q[1]), b[2].max(q[0]), b[3].max(q[1])]
-        })
-    };
-    let boxes: Vec<[f64; 4]> = paths.iter().map(|p| bbox(p)).collect();
-    for i in 0..n {
-        for j in i + 1..n {
-            let (bi, bj) = (boxes[i], boxes[j]);
-            if bi[0] > bj[2] || bj[0] > bi[2] || bi[1] > bj[3] || bj[1] > bi[3] {
-                continue;
-            }
-            let next = j == i + 1;
-            let wrap = i == 0 && j == n - 1;
-            let (pi, pj) = (&paths[i], &paths[j]);
-            for (u, e) in pi.windows(2).enumerate() {
-                for (w, f) in pj.windows(2).enumerate() {
-                    // The shared vertex of neighbours is not a crossing.
-                    if next && u == pi.len() - 2 && w == 0 {
-                        continue;
-                    }
-                    if wrap && u == 0 && w == pj.len() - 2 {
-                        continue;
-                    }
-                    if metrics::segments_intersect(e[0], e[1], f[0], f[1]) {
-                        return Some((i, j));
-                    }
-                }
-            }
-        }
-    }
-    None
-}
-
 fn sample(segs: &[Segment]) -> Vec<[f64; 2]> {
     let mut out = Vec::new();
     for s in segs {
@@ -805,25 +726,6 @@ pub(crate) fn vectorize(pts: &Prepared, outline: &[[f64; 2]], opts: &ContourOpti
                             contour: c,
                             segments: segs,
                         });
-                    }
-                    // Two pieces cross (a short piece squeezed between long ones): drop the
-                    // shorter of them and build again.
-                    if segs.len() == prims.len() && !metrics::is_simple(&c) {
-                        if let Some((a, b)) = crossing_pair(&segs) {
-                            let j = if segs[a].length() <= segs[b].length() {
-                                a
-                            } else {
-                                b
-                            };
-                            let victim = prims.remove(j);
-                            let n = prims.len();
-                            if n < 3 {
-                                break;
-                            }
-                            let i = (j + n - 1) % n;
-                            prims[i].len += victim.len;
-                            continue;
-                        }
                     }
                     break;
                 }
