@@ -84,13 +84,19 @@ impl Default for FootprintOptions {
     }
 }
 
+/// The contour's input completed by the footprint.
+#[derive(Debug, Clone)]
+pub struct CompletedInput {
+    pub footprint: Footprint,
+    /// The footprint's cell centres: the floor samples handed to the alpha shape.
+    pub floor: Vec<[f64; 2]>,
+    /// Points of the raw scan between floor and ceiling along the footprint's edge.
+    pub walls: Vec<[f64; 2]>,
+}
+
 /// The contour's input completed by the footprint: the footprint's cells as floor samples, and the
 /// points of the raw scan (between floor and ceiling) along its edge as wall points.
-pub fn footprint_input(
-    raw: &PointCloud,
-    seg: &Segmentation,
-    o: &FootprintOptions,
-) -> Option<(Footprint, Vec<[f64; 2]>, Vec<[f64; 2]>)> {
+pub fn footprint_input(raw: &PointCloud, seg: &Segmentation, o: &FootprintOptions) -> Option<CompletedInput> {
     let mut xy = Vec::with_capacity(raw.len());
     let mut mid = Vec::with_capacity(raw.len());
     for p in &raw.positions {
@@ -112,7 +118,11 @@ pub fn footprint_input(
         })
         .map(|(q, _)| *q)
         .collect();
-    Some((fp, floor, walls))
+    Some(CompletedInput {
+        footprint: fp,
+        floor,
+        walls,
+    })
 }
 
 /// Everything the pipeline computed, for callers that need more than the JSON result (the SVG plan,
@@ -243,7 +253,7 @@ pub fn reconstruct_detailed(
         .as_ref()
         .and_then(|o| footprint_input(cloud, &seg, o));
     let (floor_xy, wall_xy) = match &completed {
-        Some((_, f, w)) if w.len() >= 20 => (f.as_slice(), w.as_slice()),
+        Some(c) if c.walls.len() >= 20 => (c.floor.as_slice(), c.walls.as_slice()),
         _ => (seg.floor_xy.as_slice(), seg.wall_xy.as_slice()),
     };
     let input = ContourInput {

@@ -344,7 +344,7 @@ mod tests {
     #[test]
     fn sparse_arm_and_shadow_are_closed() {
         let mut r = Rng::new(5);
-        let l = [
+        let l: [[f64; 2]; 6] = [
             [0.0, 0.0],
             [4.0, 0.0],
             [4.0, 1.2],
@@ -355,7 +355,7 @@ mod tests {
         let mut pts = Vec::new();
         for i in 0..6 {
             let (a, b) = (l[i], l[(i + 1) % 6]);
-            let len = ((b[0] - a[0]) as f64).hypot(b[1] - a[1]);
+            let len = (b[0] - a[0]).hypot(b[1] - a[1]);
             let far = a[0] > 2.5 || b[0] > 2.5;
             let step = if far { 0.12 } else { 0.01 };
             let n = (len / step) as usize;
