@@ -130,7 +130,19 @@ pub fn extract(input: &ContourInput, opts: &ContourOptions) -> Result<ContourRes
     let out = vectorize::vectorize(&pts, &shape.outline, opts)?;
     let o = pts.origin;
     let contour: Vec<[f64; 2]> = out.contour.iter().map(|p| [p[0] + o[0], p[1] + o[1]]).collect();
-    let segments: Vec<Segment> = out.segments.iter().map(|s| s.shifted(o)).collect();
+    let mut segments: Vec<Segment> = out.segments.iter().map(|s| s.shifted(o)).collect();
+    let mut contour = contour;
+    let tidy = tidy_segments(&segments, opts.tolerance * 0.5);
+    if tidy.len() >= 3 && tidy.len() < segments.len() {
+        let mut c = Vec::new();
+        for s in &tidy {
+            s.sample(vectorize::ARC_STEP, &mut c);
+        }
+        if metrics::area(&c) > 0.0 && metrics::is_simple(&c) {
+            contour = c;
+            segments = tidy;
+        }
+    }
     let area = metrics::area(&contour);
     let perimeter = metrics::perimeter_of_segments(&segments);
     let kind = classify_kind(&contour, &segments);
@@ -147,6 +159,136 @@ pub fn extract(input: &ContourInput, opts: &ContourOptions) -> Result<ContourRes
         kind,
         raw: shape.outline.iter().map(|p| [p[0] + o[0], p[1] + o[1]]).collect(),
     })
+}
+
+/// Drops pieces shorter than a millimetre and merges consecutive lines that continue each other
+/// (their shared vertex within `tol` of the line through their outer ends): the vectoriser can
+/// leave a wall split in two by a degenerate piece, and the kind needs whole walls.
+fn tidy_segments(segs: &[Segment], tol: f64) -> Vec<Segment> {
+    let mut v: Vec<Segment> = segs.to_vec();
+    let n0 = v.len();
+    // Degenerate pieces.
+    let mut i = 0;
+    while v.len() > 3 && i < v.len() {
+        if v[i].length() < 1e-3 {
+            let s = v[i].start();
+            v.remove(i);
+            let j = if i < v.len() { i } else { 0 };
+            set_start(&mut v[j], s);
+        } else {
+            i += 1;
+        }
+    }
+    // Collinear lines.
+    let mut changed = true;
+    while changed && v.len() > 3 {
+        changed = false;
+        let n = v.len();
+        for i in 0..n {
+            let j = (i + 1) % n;
+            if let (Segment::Line { start: a, end: m }, Segment::Line { start: _, end: b }) = (&v[i], &v[j]) {
+                let (a, m, b) = (*a, *m, *b);
+                let la = metrics::dist(a, m);
+                let lb = metrics::dist(m, b);
+                let cos =
+                    ((m[0] - a[0]) * (b[0] - m[0]) + (m[1] - a[1]) * (b[1] - m[1])) / (la * lb).max(1e-300);
+                if cos > 0.9986 && metrics::point_segment_dist(m, a, b) <= tol {
+                    v[i] = Segment::Line { start: a, end: b };
+                    v.remove(j);
+                    changed = true;
+                    break;
+                }
+            }
+        }
+    }
+    let v = bridge_junk(v);
+    if v.len() == n0 {
+        return segs.to_vec();
+    }
+    v
+}
+
+/// Lines at least this long (metres) are walls for [`bridge_junk`].
+const WALL_LEN: f64 = 0.3;
+
+/// Between two consecutive walls (long lines) that continue each other (within 4° and 3 cm), short
+/// lines (notches and spikes where a cable or a bracket met the wall) are replaced by one line.
+/// (Replacing short lines between walls at an angle by the walls' intersection would also close
+/// corners no station saw, but it sharpens fillets that came out as short lines: not done.)
+fn bridge_junk(v: Vec<Segment>) -> Vec<Segment> {
+    let n = v.len();
+    let is_wall = |s: &Segment| matches!(s, Segment::Line { .. }) && s.length() >= WALL_LEN;
+    let walls: Vec<usize> = (0..n).filter(|&i| is_wall(&v[i])).collect();
+    if walls.len() < 3 {
+        return v;
+    }
+    let dir = |s: &Segment| {
+        let (a, b) = (s.start(), s.end());
+        let l = metrics::dist(a, b).max(1e-300);
+        [(b[0] - a[0]) / l, (b[1] - a[1]) / l]
+    };
+    let mut drop = vec![false; n];
+    let mut new_end: Vec<Option<[f64; 2]>> = vec![None; n];
+    let mut merged_into: Vec<Option<usize>> = vec![None; n];
+    for w in 0..walls.len() {
+        let (a, b) = (walls[w], walls[(w + 1) % walls.len()]);
+        let junk: Vec<usize> = (1..n).map(|k| (a + k) % n).take_while(|&k| k != b).collect();
+        if junk.is_empty() {
+            continue;
+        }
+        let junk_len: f64 = junk.iter().map(|&k| v[k].length()).sum();
+        let any_arc = junk.iter().any(|&k| matches!(v[k], Segment::Arc { .. }));
+        if any_arc || junk_len > 0.5 || merged_into[a].is_some() {
+            continue;
+        }
+        let (da, db) = (dir(&v[a]), dir(&v[b]));
+        let dot = da[0] * db[0] + da[1] * db[1];
+        let (pa, pb) = (v[a].start(), v[b].end());
+        if dot > 0.9976 {
+            // Collinear (within 4°): one line if b's end lies on a's line.
+            let off = (pb[0] - pa[0]) * da[1] - (pb[1] - pa[1]) * da[0];
+            if off.abs() <= 0.03 && b != walls[0] {
+                for &k in &junk {
+                    drop[k] = true;
+                }
+                drop[b] = true;
+                new_end[a] = Some(new_end[b].unwrap_or(pb));
+                merged_into[b] = Some(a);
+            }
+        }
+    }
+    let mut out = Vec::with_capacity(n);
+    for i in 0..n {
+        if drop[i] {
+            continue;
+        }
+        let mut s = v[i].clone();
+        if let Segment::Line { end, .. } = &mut s {
+            if let Some(p) = new_end[i] {
+                *end = p;
+            }
+        }
+        out.push(s);
+    }
+    // Joins must stay joined: each start is the previous end.
+    let m = out.len();
+    for i in 0..m {
+        let prev_end = out[(i + m - 1) % m].end();
+        if metrics::dist(prev_end, out[i].start()) > 1e-9 {
+            if let Segment::Line { start, .. } = &mut out[i] {
+                *start = prev_end;
+            } else {
+                return v;
+            }
+        }
+    }
+    out
+}
+
+fn set_start(s: &mut Segment, p: [f64; 2]) {
+    match s {
+        Segment::Line { start, .. } | Segment::Arc { start, .. } => *start = p,
+    }
 }
 
 fn check_options(o: &ContourOptions) -> Result<()> {
