@@ -1,26 +1,58 @@
 //! Sample street networks (`sample::network`, the real sample generator with cables through
-//! aligned ducts): each well's truth becomes a reconstruction in its own scan frame, is imported
-//! with its noisy control points, and the links and runs found must equal the true network.
+//! aligned ducts): each well is imported with its noisy control points, and the links and runs
+//! found must equal the true network.
+//!
+//! Three levels: the ports a perfect pipeline would report (isolates the linking); the same ports
+//! with realistic errors (position, direction, radius, some ports missing); and the real pipeline
+//! on the sample scans (ignored by default: it measures the cables stage as much as the linking).
 
 mod db_support;
 
-use std::collections::BTreeSet;
+use std::collections::{BTreeMap, BTreeSet};
+use wellbim::db::assets::AssetSet;
 use wellbim::db::{Database, Georef, Selection, WellInput};
 use wellbim::georef::{fit_control_points, Crs, FitOptions};
 use wellbim::pipeline::types::{
     AlphaInfo, Cable, CableEnd, Chamber, Reconstruction, Source, RECONSTRUCTION_SCHEMA,
 };
-use wellbim::sample::network::{generate_network, NetworkOptions};
+use wellbim::rng::Rng;
+use wellbim::sample::network::{generate_network, Network, NetworkOptions};
 use wellbim::sample::{SampleOptions, Truth};
 
-/// Test support: the reconstruction a perfect pipeline would report for this truth.
-fn reconstruction_from_truth(t: &Truth) -> Reconstruction {
+/// Port errors applied to the truth-derived cable ends.
+#[derive(Clone, Copy)]
+struct PortNoise {
+    /// Position error per axis (m, σ).
+    position: f64,
+    /// Direction error (degrees, σ per axis of the perturbation).
+    direction_deg: f64,
+    /// Radius error (m, σ).
+    radius: f64,
+    /// Probability that a cable end yields no port (direction unknown).
+    missing: f64,
+}
+
+const EXACT: PortNoise = PortNoise {
+    position: 0.0,
+    direction_deg: 0.0,
+    radius: 0.0,
+    missing: 0.0,
+};
+
+/// Test support: the reconstruction a pipeline with the given port errors would report for this
+/// truth. Returns it with the set of (cable, end) whose port is missing.
+fn reconstruction_from_truth(
+    t: &Truth,
+    noise: PortNoise,
+    rng: &mut Rng,
+) -> (Reconstruction, BTreeSet<(String, usize)>) {
+    let mut missing = BTreeSet::new();
     let cables = t
         .cables
         .iter()
         .map(|c| {
             let n = c.centerline.len();
-            let end = |k: usize| {
+            let mut end = |k: usize| {
                 let (p, q) = if k == 0 {
                     (c.centerline[0], c.centerline[n.min(12) - 1])
                 } else {
@@ -28,12 +60,34 @@ fn reconstruction_from_truth(t: &Truth) -> Reconstruction {
                 };
                 let d = [p[0] - q[0], p[1] - q[1], p[2] - q[2]];
                 let l = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt().max(1e-9);
+                let s = noise.direction_deg.to_radians();
+                let d = [
+                    d[0] / l + rng.gauss(0.0, s),
+                    d[1] / l + rng.gauss(0.0, s),
+                    d[2] / l + rng.gauss(0.0, s),
+                ];
+                let l = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt().max(1e-9);
+                let point = [
+                    p[0] + rng.gauss(0.0, noise.position),
+                    p[1] + rng.gauss(0.0, noise.position),
+                    p[2] + rng.gauss(0.0, noise.position),
+                ];
+                let gone = rng.chance(noise.missing);
+                if gone {
+                    missing.insert((c.id.clone(), k));
+                }
                 CableEnd {
-                    point: p,
+                    point,
                     wall: Some(c.arms[k]),
-                    direction: [d[0] / l, d[1] / l, d[2] / l],
+                    // a zero direction: the end is not usable as a port
+                    direction: if gone {
+                        [0.0; 3]
+                    } else {
+                        [d[0] / l, d[1] / l, d[2] / l]
+                    },
                 }
             };
+            let ends = vec![end(0), end(1)];
             let length = c
                 .centerline
                 .windows(2)
@@ -44,14 +98,14 @@ fn reconstruction_from_truth(t: &Truth) -> Reconstruction {
                 .sum();
             Cable {
                 id: c.id.clone(),
-                radius: c.radius,
+                radius: (c.radius + rng.gauss(0.0, noise.radius)).max(0.005),
                 length,
                 centerline: c.centerline.clone(),
-                ends: vec![end(0), end(1)],
+                ends,
             }
         })
         .collect();
-    Reconstruction {
+    let rec = Reconstruction {
         schema: RECONSTRUCTION_SCHEMA.into(),
         source: Source {
             path: format!("{}.ply", t.name),
@@ -77,169 +131,500 @@ fn reconstruction_from_truth(t: &Truth) -> Reconstruction {
         },
         cables,
         stages: Vec::new(),
+    };
+    (rec, missing)
+}
+
+fn network(seed: u64, wells: usize, points: usize) -> Network {
+    let opts = NetworkOptions {
+        wells,
+        seed,
+        sample: SampleOptions {
+            points,
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    let net = generate_network(&opts).unwrap();
+    assert_eq!(net.wells.len(), wells);
+    let kinds: BTreeSet<_> = net.truth.wells.iter().map(|w| w.kind.as_str()).collect();
+    assert!(kinds.len() >= 2, "mixed kinds: {kinds:?}");
+    net
+}
+
+fn input(id: &str, rec: Reconstruction, w: &wellbim::sample::network::NetworkWell) -> WellInput {
+    let fit = fit_control_points(&w.control_points, &FitOptions::default()).unwrap();
+    WellInput {
+        id: id.to_string(),
+        reconstruction: rec,
+        crs: Crs::from_epsg(4547).unwrap(),
+        georef: Georef {
+            method: "control-points".into(),
+            transform: fit.transform,
+            rms: Some(fit.rms),
+            residuals: fit.residuals,
+        },
+        surveyed: "2026-12-01".into(),
+        source_file: format!("{id}.ply"),
+        attrs: Default::default(),
+        params: serde_json::Value::Null,
     }
 }
 
+fn port(w: &str, c: &str, e: usize) -> String {
+    format!("{w}/{c}:{}", if e == 0 { "a" } else { "b" })
+}
+
+fn pair(x: String, y: String) -> (String, String) {
+    if x <= y {
+        (x, y)
+    } else {
+        (y, x)
+    }
+}
+
+fn canon(mut v: Vec<String>) -> Vec<String> {
+    if v.first() > v.last() {
+        v.reverse();
+    }
+    v
+}
+
+/// The true links and runs once the ports in `missing` (well, cable, end) are gone: a run is split
+/// where its link lost a port.
+fn expected(
+    net: &Network,
+    missing: &BTreeSet<(String, String, usize)>,
+) -> (BTreeSet<(String, String)>, BTreeSet<Vec<String>>) {
+    let gone = |w: &str, c: &str, e: usize| missing.contains(&(w.to_string(), c.to_string(), e));
+    let mut links = BTreeSet::new();
+    for l in &net.truth.links {
+        if !gone(&l.well_a, &l.cable_a, l.end_a) && !gone(&l.well_b, &l.cable_b, l.end_b) {
+            links.insert(pair(
+                port(&l.well_a, &l.cable_a, l.end_a),
+                port(&l.well_b, &l.cable_b, l.end_b),
+            ));
+        }
+    }
+    let mut runs = BTreeSet::new();
+    for r in &net.truth.runs {
+        let mut cur: Vec<String> = Vec::new();
+        for k in 0..r.cables.len() {
+            cur.push(format!("{}/{}", r.wells[k], r.cables[k]));
+            let cut = k + 1 == r.cables.len() || {
+                let l = net
+                    .truth
+                    .links
+                    .iter()
+                    .find(|l| {
+                        l.well_a == r.wells[k] && l.cable_a == r.cables[k] && l.well_b == r.wells[k + 1]
+                    })
+                    .expect("truth link between consecutive run members");
+                !links.contains(&pair(
+                    port(&l.well_a, &l.cable_a, l.end_a),
+                    port(&l.well_b, &l.cable_b, l.end_b),
+                ))
+            };
+            if cut {
+                if cur.len() >= 2 {
+                    runs.insert(canon(std::mem::take(&mut cur)));
+                }
+                cur.clear();
+            }
+        }
+    }
+    (links, runs)
+}
+
+struct Outcome {
+    truth: usize,
+    found: usize,
+    missed: Vec<(String, String)>,
+    false_links: Vec<(String, String)>,
+    runs_ok: bool,
+    min_confidence: f64,
+    /// Confidence of the false links (each should be flagged: low).
+    false_confidence: Vec<f64>,
+    /// Confidence of the true links found.
+    true_confidence: Vec<f64>,
+}
+
+fn compare(
+    a: &AssetSet,
+    links: &BTreeSet<(String, String)>,
+    runs: &BTreeSet<Vec<String>>,
+    rename: &dyn Fn(&str) -> Option<String>,
+) -> Outcome {
+    let found: BTreeSet<(String, String)> = a
+        .links
+        .iter()
+        .map(|l| {
+            let f = |p: &str| rename(p).unwrap_or_else(|| format!("?{p}"));
+            pair(f(&l.port_a), f(&l.port_b))
+        })
+        .collect();
+    let cable_name = |c: &str| rename(&format!("{c}:a")).map(|p| p.trim_end_matches(":a").to_string());
+    let got_runs: BTreeSet<Vec<String>> = a
+        .runs
+        .iter()
+        .map(|r| {
+            canon(
+                r.cables
+                    .iter()
+                    .map(|c| cable_name(c).unwrap_or_else(|| format!("?{c}")))
+                    .collect(),
+            )
+        })
+        .collect();
+    let conf = |l: &wellbim::db::assets::LinkAsset| {
+        let f = |p: &str| rename(p).unwrap_or_else(|| format!("?{p}"));
+        (links.contains(&pair(f(&l.port_a), f(&l.port_b))), l.confidence)
+    };
+    let confs: Vec<(bool, f64)> = a.links.iter().map(conf).collect();
+    Outcome {
+        false_confidence: confs.iter().filter(|c| !c.0).map(|c| c.1).collect(),
+        true_confidence: confs.iter().filter(|c| c.0).map(|c| c.1).collect(),
+        truth: links.len(),
+        found: found.len(),
+        missed: links.difference(&found).cloned().collect(),
+        false_links: found.difference(links).cloned().collect(),
+        runs_ok: &got_runs == runs,
+        min_confidence: a.links.iter().map(|l| l.confidence).fold(1.0, f64::min),
+    }
+}
+
+/// Imports the network with truth-derived ports under `noise`; returns the outcome.
+fn run_truth_ports(seed: u64, wells: usize, noise: PortNoise) -> Outcome {
+    let net = network(seed, wells, 2_000);
+    let d = tempfile::tempdir().unwrap();
+    let path = d.path().join("city.gpkg");
+    let mut db = Database::open(&path).unwrap();
+    let mut rng = Rng::stream(seed, 4242);
+    let mut missing = BTreeSet::new();
+    let mut worst: f64 = 0.0;
+    for w in &net.wells {
+        let (rec, gone) = reconstruction_from_truth(&w.sample.truth, noise, &mut rng);
+        missing.extend(gone.into_iter().map(|(c, e)| (w.id.clone(), c, e)));
+        let inp = input(&w.id, rec, w);
+        // footprint accuracy after the control-point fit (3 mm target noise)
+        let pose = &net
+            .truth
+            .wells
+            .iter()
+            .find(|p| p.id == w.id)
+            .unwrap()
+            .scan_to_world;
+        for v in &w.sample.truth.outline {
+            let z = w.sample.truth.floor_z;
+            let a = inp.georef.transform.apply_point([v[0], v[1], z]);
+            let b = pose.apply_point([v[0], v[1], z]);
+            worst = worst.max(((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt());
+        }
+        db.import(&inp).unwrap();
+    }
+    assert!(worst < 0.02, "seed {seed}: footprint vertex {worst} m from truth");
+    let a = db.load_assets(&Selection::default()).unwrap();
+    let (links, runs) = expected(&net, &missing);
+    let o = compare(&a, &links, &runs, &|p| Some(p.to_string()));
+    if std::env::var("DIAG").is_ok() {
+        for (x, y) in o.missed.iter().chain(&o.false_links) {
+            for pid in [x, y] {
+                if let Some(p) = a.ports.iter().find(|p| &p.id == pid) {
+                    println!(
+                        "  {} pos {:.3?} dir {:.3?} r {:.4}",
+                        p.id, p.position, p.direction, p.radius
+                    );
+                }
+            }
+        }
+    }
+    drop(db);
+    if seed == 1 {
+        db_support::validate(&path);
+    }
+    o
+}
+
+fn report(label: &str, seed: u64, o: &Outcome) {
+    println!(
+        "{label} seed {seed}: {} true links, {} found, {} missed, {} false, runs {}, lowest confidence {:.2}; false-link confidences {:.2?}",
+        o.truth,
+        o.found,
+        o.missed.len(),
+        o.false_links.len(),
+        if o.runs_ok { "match" } else { "DIFFER" },
+        o.min_confidence,
+        o.false_confidence
+    );
+    let mut t = o.true_confidence.clone();
+    t.sort_by(f64::total_cmp);
+    println!(
+        "  true-link confidences (lowest five): {:.2?}",
+        &t[..t.len().min(5)]
+    );
+}
+
+const SEEDS: [(u64, usize); 5] = [(1, 8), (2, 10), (3, 12), (4, 9), (5, 14)];
+
 #[test]
-#[ignore = "known failing: on generator networks some true ducts are missed (seed 1: 18 true, 7 found, 0 false); under investigation"]
 fn sample_network_links_and_runs_match_truth() {
-    let mut total = (0usize, 0usize);
-    for (seed, wells) in [(1u64, 8usize), (2, 10)] {
-        let opts = NetworkOptions {
-            wells,
-            seed,
-            sample: SampleOptions {
-                points: 2_000,
-                ..Default::default()
-            },
-            ..Default::default()
-        };
-        let net = generate_network(&opts).unwrap();
-        assert_eq!(net.wells.len(), wells);
-        let kinds: BTreeSet<_> = net.truth.wells.iter().map(|w| w.kind.as_str()).collect();
-        assert!(kinds.len() >= 2, "mixed kinds: {kinds:?}");
+    for (seed, wells) in SEEDS {
+        let o = run_truth_ports(seed, wells, EXACT);
+        report("exact ports", seed, &o);
+        assert!(o.truth >= 10, "seed {seed}: a network with ducts ({})", o.truth);
         assert!(
-            net.truth.runs.iter().any(|r| r.wells.len() >= 3),
-            "runs through several wells: {:?}",
-            net.truth.runs
+            o.missed.is_empty() && o.false_links.is_empty(),
+            "seed {seed}: missed {:?} false {:?}",
+            o.missed,
+            o.false_links
         );
+        assert!(o.runs_ok, "seed {seed}: runs differ from truth");
+        // a duct whose neighbour duct is empty at the other well can be as likely as a coin flip
+        assert!(
+            o.min_confidence > 0.3,
+            "seed {seed}: exact ports, confidence {}",
+            o.min_confidence
+        );
+    }
+}
+
+/// Links below this confidence are flagged for the user to confirm (`wellbim network link`).
+const REVIEW: f64 = 0.5;
+
+/// Ports with the errors of a good cables stage: 1 cm position, 3° direction, 5 mm radius, and one
+/// cable end in 12 without a port. Every link at or above `REVIEW` confidence is true; every true
+/// link whose two ports exist is found, or one of its ports went to a flagged (below `REVIEW`)
+/// link — a duct whose neighbour is empty at the far well, which the errors make ambiguous. With no
+/// such case the runs are the true runs split where a port is missing.
+#[test]
+fn sample_network_links_survive_port_errors() {
+    let noise = PortNoise {
+        position: 0.01,
+        direction_deg: 3.0,
+        radius: 0.005,
+        missing: 1.0 / 12.0,
+    };
+    let (mut t, mut f, mut flagged_false, mut flagged_true) = (0, 0, 0, 0);
+    for (seed, wells) in SEEDS {
+        let o = run_truth_ports(seed, wells, noise);
+        report("noisy ports", seed, &o);
+        assert!(
+            o.false_confidence.iter().all(|&c| c < REVIEW),
+            "seed {seed}: a confident false link: {:?} {:?}",
+            o.false_links,
+            o.false_confidence
+        );
+        assert!(
+            o.missed.len() <= o.false_links.len(),
+            "seed {seed}: missed {:?} not explained by flagged links {:?}",
+            o.missed,
+            o.false_links
+        );
+        for (a, b) in &o.missed {
+            assert!(
+                o.false_links
+                    .iter()
+                    .any(|(x, y)| [x, y].contains(&a) || [x, y].contains(&b)),
+                "seed {seed}: true link {a} = {b} missed and its ports are free"
+            );
+        }
+        if o.false_links.is_empty() {
+            assert!(o.runs_ok, "seed {seed}: runs differ from truth");
+        }
+        t += o.truth;
+        f += o.found - o.false_links.len();
+        flagged_false += o.false_links.len();
+        flagged_true += o.true_confidence.iter().filter(|&&c| c < REVIEW).count();
+    }
+    println!(
+        "noisy ports: {t} true links, {f} found, {flagged_false} false (all flagged), {flagged_true} true links flagged"
+    );
+    assert!(f * 100 >= t * 95, "recall {f} of {t}");
+}
+
+/// How far the linking degrades with larger port errors: confident false links stay rare and the
+/// recall high.
+#[test]
+fn sample_network_links_degrade_gracefully() {
+    // (position σ, direction σ, least recall): at 3 cm the cross-section residuals reach the
+    // bundle tolerance (10 cm) and links are lost, but none of the false ones is confident
+    for (pos, dir, recall) in [(0.02, 4.0, 0.9), (0.03, 6.0, 0.6)] {
+        let noise = PortNoise {
+            position: pos,
+            direction_deg: dir,
+            radius: 0.008,
+            missing: 0.0,
+        };
+        let (mut t, mut f, mut x, mut xc) = (0, 0, 0, 0);
+        for (seed, wells) in SEEDS {
+            let o = run_truth_ports(seed, wells, noise);
+            t += o.truth;
+            f += o.found - o.false_links.len();
+            x += o.false_links.len();
+            xc += o.false_confidence.iter().filter(|&&c| c >= REVIEW).count();
+        }
+        println!("ports ±{pos} m, {dir}°: {t} true links, {f} found, {x} false ({xc} of them at confidence ≥ {REVIEW})");
+        assert!(
+            xc * 50 <= t,
+            "confident false links at {pos} m / {dir}°: {xc} of {t}"
+        );
+        assert!(
+            f as f64 >= recall * t as f64,
+            "recall at {pos} m / {dir}°: {f} of {t}"
+        );
+    }
+}
+
+/// The real pipeline on the sample scans: every found link is checked against the truth through the
+/// nearest true cable end (scan frame). Prints found/true/false; asserts precision only, since the
+/// count depends on how many cable ends the cables stage recovers at the walls.
+#[test]
+#[ignore = "slow (reconstructs every well); run with --ignored for the demo's link count"]
+fn sample_network_real_pipeline() {
+    use wellbim::pipeline::{reconstruct, ReconstructOptions};
+    use wellbim::Progress;
+    for (seed, wells) in [(1u64, 8usize), (2, 10), (3, 12)] {
+        let net = network(seed, wells, 40_000);
         let d = tempfile::tempdir().unwrap();
         let path = d.path().join("city.gpkg");
         let mut db = Database::open(&path).unwrap();
-        let mut worst: f64 = 0.0;
+        // pipeline port id -> true port id
+        let mut rename: BTreeMap<String, String> = BTreeMap::new();
+        let mut ends_found = 0;
+        let mut ends_true = 0;
         for w in &net.wells {
-            let fit = fit_control_points(&w.control_points, &FitOptions::default()).unwrap();
-            let pose = &net
-                .truth
-                .wells
-                .iter()
-                .find(|p| p.id == w.id)
-                .unwrap()
-                .scan_to_world;
-            for v in &w.sample.truth.outline {
-                let a = fit.transform.apply_point([v[0], v[1], w.sample.truth.floor_z]);
-                let b = pose.apply_point([v[0], v[1], w.sample.truth.floor_z]);
-                worst =
-                    worst.max(((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt());
-            }
-            db.import(&WellInput {
-                id: w.id.clone(),
-                reconstruction: reconstruction_from_truth(&w.sample.truth),
-                crs: Crs::from_epsg(4547).unwrap(),
-                georef: Georef {
-                    method: "control-points".into(),
-                    transform: fit.transform,
-                    rms: Some(fit.rms),
-                    residuals: fit.residuals,
-                },
-                surveyed: "2026-12-01".into(),
-                source_file: format!("{}.ply", w.id),
-                attrs: Default::default(),
-                params: serde_json::Value::Null,
-            })
-            .unwrap();
-        }
-        println!(
-            "seed {seed}: worst footprint vertex error after the fit: {:.4} m",
-            worst
-        );
-        assert!(worst < 0.02, "{worst}");
-        let a = db.load_assets(&Selection::default()).unwrap();
-        let port = |w: &str, c: &str, e: usize| format!("{w}/{c}:{}", if e == 0 { "a" } else { "b" });
-        let pair = |x: String, y: String| if x <= y { (x, y) } else { (y, x) };
-        let truth: BTreeSet<(String, String)> = net
-            .truth
-            .links
-            .iter()
-            .map(|l| {
-                pair(
-                    port(&l.well_a, &l.cable_a, l.end_a),
-                    port(&l.well_b, &l.cable_b, l.end_b),
-                )
-            })
-            .collect();
-        // diagnostic: how far apart are the true duct ends in the cross-section (truth poses)?
-        for l in &net.truth.links {
-            let end_world = |well: &str, cable: &str, e: usize| {
-                let w = net.wells.iter().find(|w| w.id == well).unwrap();
-                let c = w.sample.truth.cables.iter().find(|c| c.id == cable).unwrap();
-                let p = if e == 0 {
-                    c.centerline[0]
-                } else {
-                    c.centerline[c.centerline.len() - 1]
-                };
-                net.truth
-                    .wells
-                    .iter()
-                    .find(|x| x.id == well)
-                    .unwrap()
-                    .scan_to_world
-                    .apply_point(p)
+            let src = Source {
+                path: format!("{}.ply", w.id),
+                points: w.sample.cloud.len(),
+                sha256: format!("{:064x}", w.sample.truth.seed),
             };
-            let p = end_world(&l.well_a, &l.cable_a, l.end_a);
-            let q = end_world(&l.well_b, &l.cable_b, l.end_b);
-            let pa = a
-                .ports
-                .iter()
-                .find(|x| x.id == port(&l.well_a, &l.cable_a, l.end_a))
-                .unwrap();
-            let d = [q[0] - p[0], q[1] - p[1]];
-            let dist = (d[0] * d[0] + d[1] * d[1]).sqrt();
-            let lat = (d[0] * pa.direction[1] - d[1] * pa.direction[0]).abs();
-            println!(
-                "truth duct {}/{} -> {}/{}: {:.2} m, lateral miss {:.3} m, dH {:.3} m",
-                l.well_a,
-                l.cable_a,
-                l.well_b,
-                l.cable_b,
-                dist,
-                lat,
-                q[2] - p[2]
-            );
+            let rec = reconstruct(
+                &w.sample.cloud,
+                src,
+                &ReconstructOptions::default(),
+                &Progress::hidden(),
+            )
+            .unwrap();
+            let t = &w.sample.truth;
+            ends_true += 2 * t.cables.len();
+            for c in &rec.cables {
+                for (k, e) in c.ends.iter().enumerate() {
+                    let best = t
+                        .cables
+                        .iter()
+                        .flat_map(|tc| {
+                            let n = tc.centerline.len();
+                            [(tc, 0usize, tc.centerline[0]), (tc, 1, tc.centerline[n - 1])]
+                        })
+                        .map(|(tc, te, p)| {
+                            let dd = ((p[0] - e.point[0]).powi(2)
+                                + (p[1] - e.point[1]).powi(2)
+                                + (p[2] - e.point[2]).powi(2))
+                            .sqrt();
+                            (dd, tc.id.clone(), te)
+                        })
+                        .min_by(|a, b| a.0.total_cmp(&b.0));
+                    if let Some((dd, tc, te)) = best {
+                        if dd < 0.3 {
+                            ends_found += 1;
+                            rename.insert(port(&w.id, &c.id, k), port(&w.id, &tc, te));
+                        }
+                    }
+                }
+            }
+            db.import(&input(&w.id, rec, w)).unwrap();
         }
-        let found: BTreeSet<(String, String)> = a
-            .links
-            .iter()
-            .map(|l| pair(l.port_a.clone(), l.port_b.clone()))
-            .collect();
-        let missed: Vec<_> = truth.difference(&found).collect();
-        let false_links: Vec<_> = found.difference(&truth).collect();
+        let a = db.load_assets(&Selection::default()).unwrap();
+        let (links, runs) = expected(&net, &BTreeSet::new());
+        let o = compare(&a, &links, &runs, &|p| rename.get(p).cloned());
         println!(
-            "seed {seed}: {} wells, {} true links, {} found, missed {missed:?}, false {false_links:?}",
-            wells,
-            truth.len(),
-            found.len()
+            "real pipeline seed {seed}: cable ends near a true end {ends_found} of {ends_true}; {} true links, {} found ({} true, {} false), runs {}",
+            o.truth,
+            o.found,
+            o.found - o.false_links.len(),
+            o.false_links.len(),
+            if o.runs_ok { "match" } else { "differ" }
         );
         assert!(
-            missed.is_empty() && false_links.is_empty(),
-            "seed {seed}: missed {missed:?} false {false_links:?}"
+            o.false_links.is_empty(),
+            "seed {seed}: false links {:?}",
+            o.false_links
         );
-        let canon = |mut v: Vec<String>| {
-            if v.first() > v.last() {
-                v.reverse();
-            }
-            v
-        };
-        let truth_runs: BTreeSet<Vec<String>> = net
-            .truth
-            .runs
-            .iter()
-            .map(|r| {
-                canon(
-                    r.wells
-                        .iter()
-                        .zip(&r.cables)
-                        .map(|(w, c)| format!("{w}/{c}"))
-                        .collect(),
-                )
-            })
-            .collect();
-        let runs: BTreeSet<Vec<String>> = a.runs.iter().map(|r| canon(r.cables.clone())).collect();
-        assert_eq!(runs, truth_runs, "seed {seed}");
-        total.0 += truth.len();
-        total.1 += found.len();
-        drop(db);
-        db_support::validate(&path);
     }
-    println!("all sample networks: {} true links, {} found", total.0, total.1);
+}
+
+/// Importing one well at a time relinks only around the new well; the result equals a full relink
+/// of the network, and user overrides (`network unlink` / `network link`) stay when a neighbouring
+/// well is re-imported with a changed scan.
+#[test]
+fn incremental_relink_equals_full_relink_and_overrides_stick() {
+    let net = network(3, 12, 2_000);
+    let d = tempfile::tempdir().unwrap();
+    let path = d.path().join("city.gpkg");
+    let mut db = Database::open(&path).unwrap();
+    let mut rng = Rng::stream(3, 7);
+    let mut recs = Vec::new();
+    // an order that is not the id order: each well arrives among already linked neighbours
+    let mut order: Vec<usize> = (0..net.wells.len()).collect();
+    for i in (1..order.len()).rev() {
+        order.swap(i, rng.below(i + 1));
+    }
+    for &i in &order {
+        let w = &net.wells[i];
+        let (rec, _) = reconstruction_from_truth(&w.sample.truth, EXACT, &mut rng);
+        db.import(&input(&w.id, rec.clone(), w)).unwrap();
+        recs.push((i, rec));
+    }
+    let snapshot = |db: &Database| {
+        let a = db.load_assets(&Selection::default()).unwrap();
+        let links: BTreeSet<(String, String, String)> = a
+            .links
+            .iter()
+            .map(|l| (l.port_a.clone(), l.port_b.clone(), l.origin.clone()))
+            .collect();
+        let runs: BTreeSet<Vec<String>> = a.runs.iter().map(|r| r.cables.clone()).collect();
+        (links, runs)
+    };
+    let incremental = snapshot(&db);
+    let (truth, truth_runs) = expected(&net, &BTreeSet::new());
+    assert_eq!(
+        incremental
+            .0
+            .iter()
+            .map(|l| (l.0.clone(), l.1.clone()))
+            .collect::<BTreeSet<_>>(),
+        truth
+    );
+    assert_eq!(incremental.1.len(), truth_runs.len());
+    db.relink(&Default::default()).unwrap();
+    assert_eq!(
+        snapshot(&db),
+        incremental,
+        "full relink differs from the incremental result"
+    );
+
+    // user overrides: reject one true link, confirm another pair by hand
+    let (ra, rb) = truth.iter().next().unwrap().clone();
+    db.unlink(&ra).unwrap();
+    let (ua, ub) = truth.iter().nth(3).unwrap().clone();
+    db.unlink(&ua).unwrap();
+    db.link(&ua, &ub).unwrap();
+    // re-import a well next to the rejected link with a changed scan (new hash)
+    let wid = ra.split('/').next().unwrap().to_string();
+    let (i, rec) = recs.iter().find(|(i, _)| net.wells[*i].id == wid).unwrap();
+    let mut rec = rec.clone();
+    rec.source.sha256 = format!("{:064x}", 99);
+    let r = db.import(&input(&wid, rec, &net.wells[*i])).unwrap();
+    assert_eq!(r.action, wellbim::db::ImportAction::Replaced);
+    let a = db.load_assets(&Selection::default()).unwrap();
+    assert!(
+        !a.links.iter().any(|l| l.port_a == ra && l.port_b == rb),
+        "rejected link came back"
+    );
+    let user: Vec<_> = a.links.iter().filter(|l| l.origin == "user").collect();
+    assert_eq!(user.len(), 1);
+    assert_eq!((user[0].port_a.clone(), user[0].port_b.clone()), (ua, ub));
+    assert_eq!(user[0].confidence, 1.0);
+    // everything else is still linked
+    assert_eq!(a.links.len(), truth.len() - 1);
 }

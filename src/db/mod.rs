@@ -504,7 +504,8 @@ impl Database {
                 runs,
             });
         }
-        let rel = finish_network(&tx, &path, &opts)?;
+        let changed: HashSet<String> = [input.id.clone()].into();
+        let rel = finish_network(&tx, &path, &opts, &changed)?;
         tx.commit().map_err(e)?;
         Ok(ImportReport {
             id: input.id.clone(),
@@ -539,7 +540,12 @@ impl Database {
                 runs: 0,
             });
         }
-        let rel = finish_network(&tx, &path, &opts)?;
+        let changed: HashSet<String> = out
+            .iter()
+            .filter(|r| r.action != ImportAction::Unchanged)
+            .map(|r| r.id.clone())
+            .collect();
+        let rel = finish_network(&tx, &path, &opts, &changed)?;
         tx.commit().map_err(e)?;
         for r in &mut out {
             r.links = rel.auto_links + rel.user_links;
@@ -738,7 +744,7 @@ impl Database {
             .conn
             .transaction_with_behavior(TransactionBehavior::Immediate)
             .map_err(e)?;
-        let r = relink_conn(&tx, &path, opts)?;
+        let r = relink_conn(&tx, &path, opts, None)?;
         tx.commit().map_err(e)?;
         Ok(r)
     }
@@ -801,7 +807,8 @@ impl Database {
             params![id, pa, pb, wa, wb, dist],
         )
         .map_err(e)?;
-        relink_conn(&tx, &path, &opts)?;
+        let scope: HashSet<String> = [wa.clone(), wb.clone()].into();
+        relink_conn(&tx, &path, &opts, Some(&scope))?;
         tx.commit().map_err(e)?;
         Ok(LinkAsset {
             id,
@@ -839,14 +846,24 @@ impl Database {
                 path.display()
             )));
         }
+        let mut scope: HashSet<String> = HashSet::new();
         for id in &ids {
+            let (wa, wb): (String, String) = tx
+                .query_row(
+                    "SELECT well_a, well_b FROM links WHERE link_id = ?1",
+                    params![id],
+                    |r| Ok((r.get(0)?, r.get(1)?)),
+                )
+                .map_err(e)?;
+            scope.insert(wa);
+            scope.insert(wb);
             tx.execute(
                 "UPDATE links SET state = 'rejected', origin = 'user', confidence = 0.0 WHERE link_id = ?1",
                 params![id],
             )
             .map_err(e)?;
         }
-        relink_conn(&tx, &path, &opts)?;
+        relink_conn(&tx, &path, &opts, Some(&scope))?;
         tx.commit().map_err(e)?;
         Ok(ids)
     }
@@ -1089,25 +1106,39 @@ fn polygon_intersects_box(poly: &[[f64; 2]], b: [f64; 4]) -> bool {
 }
 
 fn load_ports(c: &Connection, well_filter: Option<&HashSet<String>>) -> rusqlite::Result<Vec<PortAsset>> {
-    let mut st = c.prepare_cached(
-        "SELECT port_id, well_id, cable_id, geom, dir_e, dir_n, dir_h, radius FROM ports ORDER BY port_id",
-    )?;
-    let rows = st.query_map([], |r| {
+    type Row = (String, String, String, Vec<u8>, [f64; 3], f64);
+    let row = |r: &rusqlite::Row| -> rusqlite::Result<Row> {
         Ok((
-            r.get::<_, String>(0)?,
-            r.get::<_, String>(1)?,
-            r.get::<_, String>(2)?,
-            r.get::<_, Vec<u8>>(3)?,
-            [r.get::<_, f64>(4)?, r.get::<_, f64>(5)?, r.get::<_, f64>(6)?],
-            r.get::<_, f64>(7)?,
+            r.get(0)?,
+            r.get(1)?,
+            r.get(2)?,
+            r.get(3)?,
+            [r.get(4)?, r.get(5)?, r.get(6)?],
+            r.get(7)?,
         ))
-    })?;
-    let mut out = Vec::new();
-    for row in rows {
-        let (id, well_id, cable_id, g, direction, radius) = row?;
-        if well_filter.is_some_and(|f| !f.contains(&well_id)) {
-            continue;
+    };
+    let cols = "SELECT port_id, well_id, cable_id, geom, dir_e, dir_n, dir_h, radius FROM ports";
+    let mut rows: Vec<Row> = Vec::new();
+    match well_filter {
+        None => {
+            let mut st = c.prepare_cached(&format!("{cols} ORDER BY port_id"))?;
+            for r in st.query_map([], row)? {
+                rows.push(r?);
+            }
         }
+        Some(ids) => {
+            // one indexed lookup per well (idx_ports_well)
+            let mut st = c.prepare_cached(&format!("{cols} WHERE well_id = ?1"))?;
+            for id in ids {
+                for r in st.query_map(params![id], row)? {
+                    rows.push(r?);
+                }
+            }
+            rows.sort_by(|a, b| a.0.cmp(&b.0));
+        }
+    }
+    let mut out = Vec::with_capacity(rows.len());
+    for (id, well_id, cable_id, g, direction, radius) in rows {
         let position = match Geometry::from_gpkg(&g) {
             Ok(Geometry::Point(p)) => p,
             _ => continue,
@@ -1272,39 +1303,107 @@ fn selected_topology(
     Ok((cables, ports, links.into_values().collect(), runs))
 }
 
-fn load_footprints(c: &Connection) -> rusqlite::Result<BTreeMap<String, Vec<[f64; 2]>>> {
-    let mut st = c.prepare_cached("SELECT well_id, geom FROM wells")?;
-    let rows = st.query_map([], |r| Ok((r.get::<_, String>(0)?, r.get::<_, Vec<u8>>(1)?)))?;
+fn load_footprints(
+    c: &Connection,
+    well_filter: Option<&HashSet<String>>,
+) -> rusqlite::Result<BTreeMap<String, Vec<[f64; 2]>>> {
     let mut out = BTreeMap::new();
-    for row in rows {
-        let (id, g) = row?;
+    let mut add = |id: String, g: Vec<u8>| {
         if let Ok(f) = footprint_of(&g) {
             out.insert(id, f);
+        }
+    };
+    match well_filter {
+        None => {
+            let mut st = c.prepare_cached("SELECT well_id, geom FROM wells")?;
+            let rows = st.query_map([], |r| Ok((r.get::<_, String>(0)?, r.get::<_, Vec<u8>>(1)?)))?;
+            for row in rows {
+                let (id, g) = row?;
+                add(id, g);
+            }
+        }
+        Some(ids) => {
+            let mut st = c.prepare_cached("SELECT geom FROM wells WHERE well_id = ?1")?;
+            for id in ids {
+                if let Some(g) = st.query_row(params![id], |r| r.get::<_, Vec<u8>>(0)).optional()? {
+                    add(id.clone(), g);
+                }
+            }
         }
     }
     Ok(out)
 }
 
-fn relink_conn(c: &Connection, path: &Path, opts: &LinkOptions) -> Result<RelinkReport> {
+/// `ids` and every well whose footprint box lies within `reach` of one of theirs (R-tree).
+fn wells_within(c: &Connection, ids: &HashSet<String>, reach: f64) -> rusqlite::Result<HashSet<String>> {
+    let mut out = ids.clone();
+    let mut bst = c.prepare_cached(
+        "SELECT r.minx, r.maxx, r.miny, r.maxy FROM wells w JOIN rtree_wells_geom r ON r.id = w.fid WHERE w.well_id = ?1",
+    )?;
+    let mut near = c.prepare_cached(
+        "SELECT w.well_id FROM rtree_wells_geom r JOIN wells w ON w.fid = r.id
+         WHERE r.maxx >= ?1 AND r.minx <= ?2 AND r.maxy >= ?3 AND r.miny <= ?4",
+    )?;
+    for id in ids {
+        let b: Option<[f64; 4]> = bst
+            .query_row(params![id], |r| Ok([r.get(0)?, r.get(1)?, r.get(2)?, r.get(3)?]))
+            .optional()?;
+        if let Some([x0, x1, y0, y1]) = b {
+            let rows = near.query_map(params![x0 - reach, x1 + reach, y0 - reach, y1 + reach], |r| {
+                r.get::<_, String>(0)
+            })?;
+            for r in rows {
+                out.insert(r?);
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// Relinks the network. With `scope` (the wells an import changed, and wells that lost a link with
+/// them), only links within reach of those wells are recomputed: the *region* is the scope and every
+/// well a duct could reach from it; matching runs over the region and the wells a duct could reach
+/// from the region, with the links that do not touch the region kept as they are. User links and
+/// rejections are always kept. Without `scope` the whole network is relinked.
+fn relink_conn(
+    c: &Connection,
+    path: &Path,
+    opts: &LinkOptions,
+    scope: Option<&HashSet<String>>,
+) -> Result<RelinkReport> {
     let e = sql_err(path);
-    let ports = load_ports(c, None).map_err(e)?;
-    let footprints = load_footprints(c).map_err(e)?;
+    let reach = opts.max_distance + 2.0 * build::PORT_MAX_WALL_DISTANCE + 1.0;
+    let (region, pool) = match scope {
+        None => (None, None),
+        Some(s) => {
+            let r = wells_within(c, s, reach).map_err(e)?;
+            let q = wells_within(c, &r, reach).map_err(e)?;
+            (Some(r), Some(q))
+        }
+    };
+    let in_region = |w: &str| region.as_ref().is_none_or(|r| r.contains(w));
+    let ports = load_ports(c, pool.as_ref()).map_err(e)?;
+    let footprints = load_footprints(c, pool.as_ref()).map_err(e)?;
     let active = load_links(c, "active").map_err(e)?;
     let rejected: HashSet<String> = load_links(c, "rejected")
         .map_err(e)?
         .into_iter()
         .map(|(l, _, _)| l.id)
         .collect();
+    let user_links = active.iter().filter(|(l, _, _)| l.origin == "user").count();
+    // ports already taken: user links, and automatic links outside the region
     let fixed: Vec<(String, String)> = active
         .iter()
-        .filter(|(l, _, _)| l.origin == "user")
+        .filter(|(l, wa, wb)| l.origin == "user" || !(in_region(wa) || in_region(wb)))
         .map(|(l, _, _)| (l.port_a.clone(), l.port_b.clone()))
         .collect();
-    let found = find_links(&ports, &footprints, &fixed, &rejected, opts);
+    let mut found = find_links(&ports, &footprints, &fixed, &rejected, opts);
+    found.retain(|f| in_region(&f.well_a) || in_region(&f.well_b));
     let new_ids: HashSet<String> = found.iter().map(|f| link_id(&f.port_a, &f.port_b)).collect();
-    // drop auto links no longer found, upsert the found ones (keeping their creation time)
-    for (l, _, _) in active.iter().filter(|(l, _, _)| l.origin == "auto") {
-        if !new_ids.contains(&l.id) {
+    // drop auto links (in the region) no longer found, upsert the found ones (keeping their
+    // creation time)
+    for (l, wa, wb) in active.iter().filter(|(l, _, _)| l.origin == "auto") {
+        if (in_region(wa) || in_region(wb)) && !new_ids.contains(&l.id) {
             c.execute("DELETE FROM links WHERE link_id = ?1", params![l.id])
                 .map_err(e)?;
         }
@@ -1319,65 +1418,144 @@ fn relink_conn(c: &Connection, path: &Path, opts: &LinkOptions) -> Result<Relink
         )
         .map_err(e)?;
     }
-    // runs
-    let links: Vec<LinkAsset> = load_links(c, "active")
-        .map_err(e)?
-        .into_iter()
-        .map(|(l, _, _)| l)
-        .collect();
-    let cables = load_cables(c, None).map_err(e)?;
-    let runs = chain_runs(&cables, &ports, &links);
-    c.execute("DELETE FROM cable_run_members", []).map_err(e)?;
-    c.execute("DELETE FROM cable_runs", []).map_err(e)?;
-    c.execute("UPDATE cables SET run_id = NULL WHERE run_id IS NOT NULL", [])
-        .map_err(e)?;
-    let lengths: BTreeMap<&str, f64> = cables.iter().map(|c| (c.id.as_str(), c.length)).collect();
-    let dist: BTreeMap<(&str, &str), f64> = found
+    let (auto_links, runs) = rebuild_runs(c).map_err(e)?;
+    Ok(RelinkReport {
+        auto_links,
+        user_links,
+        runs,
+    })
+}
+
+/// Chains the active links into runs over the whole network (light rows: ids, lengths and link
+/// distances only) and rewrites only the runs that changed. Returns (automatic links, runs).
+fn rebuild_runs(c: &Connection) -> rusqlite::Result<(usize, usize)> {
+    let mut st = c.prepare_cached("SELECT cable_id, well_id, length FROM cables")?;
+    let cables: Vec<CableAsset> = st
+        .query_map([], |r| {
+            Ok(CableAsset {
+                id: r.get(0)?,
+                well_id: r.get(1)?,
+                radius: 0.0,
+                length: r.get(2)?,
+                centerline: Vec::new(),
+                run_id: None,
+            })
+        })?
+        .collect::<rusqlite::Result<_>>()?;
+    let mut st = c.prepare_cached("SELECT port_id, well_id, cable_id FROM ports")?;
+    let ports: Vec<PortAsset> = st
+        .query_map([], |r| {
+            Ok(PortAsset {
+                id: r.get(0)?,
+                well_id: r.get(1)?,
+                cable_id: r.get(2)?,
+                position: [0.0; 3],
+                direction: [0.0; 3],
+                radius: 0.0,
+            })
+        })?
+        .collect::<rusqlite::Result<_>>()?;
+    let mut st = c.prepare_cached(
+        "SELECT link_id, port_a, port_b, confidence, origin, distance FROM links WHERE state = 'active'",
+    )?;
+    let rows: Vec<(LinkAsset, f64)> = st
+        .query_map([], |r| {
+            Ok((
+                LinkAsset {
+                    id: r.get(0)?,
+                    port_a: r.get(1)?,
+                    port_b: r.get(2)?,
+                    confidence: r.get(3)?,
+                    origin: r.get(4)?,
+                },
+                r.get(5)?,
+            ))
+        })?
+        .collect::<rusqlite::Result<_>>()?;
+    let auto_links = rows.iter().filter(|(l, _)| l.origin == "auto").count();
+    let port_cable: BTreeMap<&str, &str> = ports
         .iter()
-        .map(|f| ((f.port_a.as_str(), f.port_b.as_str()), f.distance))
+        .map(|p| (p.id.as_str(), p.cable_id.as_str()))
         .collect();
+    let links: Vec<LinkAsset> = rows.iter().map(|(l, _)| l.clone()).collect();
+    let runs = chain_runs(&cables, &ports, &links);
+    let lengths: BTreeMap<&str, f64> = cables.iter().map(|c| (c.id.as_str(), c.length)).collect();
+    // the runs as stored: id -> cables in order, length
+    let mut old: BTreeMap<String, (Vec<String>, f64)> = BTreeMap::new();
+    {
+        let mut st = c.prepare_cached("SELECT run_id, length FROM cable_runs")?;
+        for r in st.query_map([], |r| Ok((r.get::<_, String>(0)?, r.get::<_, f64>(1)?)))? {
+            let (id, len) = r?;
+            old.insert(id, (Vec::new(), len));
+        }
+        let mut st =
+            c.prepare_cached("SELECT run_id, cable_id FROM cable_run_members ORDER BY run_id, seq")?;
+        for r in st.query_map([], |r| Ok((r.get::<_, String>(0)?, r.get::<_, String>(1)?)))? {
+            let (id, cable) = r?;
+            if let Some(o) = old.get_mut(&id) {
+                o.0.push(cable);
+            }
+        }
+    }
+    let mut new: BTreeMap<&str, f64> = BTreeMap::new();
     for r in &runs {
-        let wells: HashSet<&String> = r.wells.iter().collect();
+        let members: HashSet<&str> = r.cables.iter().map(|c| c.as_str()).collect();
         let len: f64 = r
             .cables
             .iter()
             .map(|c| lengths.get(c.as_str()).copied().unwrap_or(0.0))
             .sum::<f64>()
-            + links
+            + rows
                 .iter()
-                .filter(|l| {
-                    let ca = l.port_a.rsplit_once(':').map(|x| x.0).unwrap_or("");
-                    r.cables.iter().any(|c| c == ca)
+                .filter(|(l, _)| {
+                    port_cable
+                        .get(l.port_a.as_str())
+                        .is_some_and(|c| members.contains(c))
                 })
-                .map(|l| {
-                    dist.get(&(l.port_a.as_str(), l.port_b.as_str()))
-                        .copied()
-                        .unwrap_or(0.0)
-                })
+                .map(|(_, d)| *d)
                 .sum::<f64>();
+        new.insert(r.id.as_str(), len);
+    }
+    let drop_run = |id: &str| -> rusqlite::Result<()> {
+        c.execute("DELETE FROM cable_run_members WHERE run_id = ?1", params![id])?;
+        c.execute("DELETE FROM cable_runs WHERE run_id = ?1", params![id])?;
+        c.execute("UPDATE cables SET run_id = NULL WHERE run_id = ?1", params![id])?;
+        Ok(())
+    };
+    for (id, (members, len)) in &old {
+        let same = runs
+            .iter()
+            .find(|r| &r.id == id)
+            .is_some_and(|r| &r.cables == members && (new[r.id.as_str()] - len).abs() < 1e-9);
+        if !same {
+            drop_run(id)?;
+        }
+    }
+    for r in &runs {
+        let len = new[r.id.as_str()];
+        let kept = old
+            .get(&r.id)
+            .is_some_and(|(m, l)| m == &r.cables && (len - l).abs() < 1e-9);
+        if kept {
+            continue;
+        }
+        let wells: HashSet<&String> = r.wells.iter().collect();
         c.execute(
             "INSERT INTO cable_runs (run_id, cable_count, well_count, length, first_well, last_well) VALUES (?1, ?2, ?3, ?4, ?5, ?6)",
             params![r.id, r.cables.len() as i64, wells.len() as i64, len, r.wells.first(), r.wells.last()],
-        )
-        .map_err(e)?;
+        )?;
         for (k, (cb, w)) in r.cables.iter().zip(&r.wells).enumerate() {
             c.execute(
                 "INSERT INTO cable_run_members (run_id, seq, cable_id, well_id) VALUES (?1, ?2, ?3, ?4)",
                 params![r.id, k as i64, cb, w],
-            )
-            .map_err(e)?;
+            )?;
             c.execute(
                 "UPDATE cables SET run_id = ?1 WHERE cable_id = ?2",
                 params![r.id, cb],
-            )
-            .map_err(e)?;
+            )?;
         }
     }
-    Ok(RelinkReport {
-        auto_links: found.len(),
-        user_links: fixed.len(),
-        runs: runs.len(),
-    })
+    Ok((auto_links, runs.len()))
 }
 
 fn load_assets_conn(c: &Connection, path: &Path, sel: &Selection) -> Result<AssetSet> {
@@ -1584,16 +1762,33 @@ fn write_well(
     Ok((action, sizes.0, sizes.1))
 }
 
-/// After wells were written: drops links whose ports went away with a replaced well, relinks the
-/// network, rebuilds the runs and updates the layer extents.
-fn finish_network(tx: &rusqlite::Transaction, path: &Path, opts: &LinkOptions) -> Result<RelinkReport> {
+/// After the wells `changed` were written: drops links whose ports went away with a replaced well,
+/// relinks the network around the changed wells (and the wells that lost a link), rebuilds the
+/// runs and updates the layer extents.
+fn finish_network(
+    tx: &rusqlite::Transaction,
+    path: &Path,
+    opts: &LinkOptions,
+    changed: &HashSet<String>,
+) -> Result<RelinkReport> {
     let e = sql_err(path);
-    tx.execute(
-        "DELETE FROM links WHERE port_a NOT IN (SELECT port_id FROM ports) OR port_b NOT IN (SELECT port_id FROM ports)",
-        [],
-    )
-    .map_err(e)?;
-    let rel = relink_conn(tx, path, opts)?;
+    let orphaned = "FROM links WHERE port_a NOT IN (SELECT port_id FROM ports) OR port_b NOT IN (SELECT port_id FROM ports)";
+    let mut scope = changed.clone();
+    {
+        let mut st = tx
+            .prepare(&format!("SELECT well_a, well_b {orphaned}"))
+            .map_err(e)?;
+        let rows = st
+            .query_map([], |r| Ok((r.get::<_, String>(0)?, r.get::<_, String>(1)?)))
+            .map_err(e)?;
+        for r in rows {
+            let (a, b) = r.map_err(e)?;
+            scope.insert(a);
+            scope.insert(b);
+        }
+    }
+    tx.execute(&format!("DELETE {orphaned}"), []).map_err(e)?;
+    let rel = relink_conn(tx, path, opts, Some(&scope))?;
     update_extents(tx).map_err(e)?;
     Ok(rel)
 }

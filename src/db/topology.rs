@@ -6,9 +6,19 @@
 //! `max_angle_deg` of p's outward direction, and q→p of q's), the slope and radii agree, and the
 //! line does not pass through a third well. Then, per pair of wells, the candidates are matched one
 //! to one as a *bundle*: ports are placed in the duct's cross-section (lateral offset, height) and
-//! paired so that the cross-sections agree (a duct bank keeps its layout from one well to the
-//! next); a pair whose cross-section residual exceeds `bundle_tolerance` is dropped. Finally the
-//! best pairs win greedily over all well pairs, so every port has at most one link.
+//! paired so that the two cross-sections agree up to one common translation (a duct bank keeps its
+//! layout from one well to the next, whatever the slope; see [`match_bundle`]). The translation is
+//! found by consensus over all candidate pairs, so a port missing on one side (an empty duct, a
+//! cable the scan did not capture) does not disturb the others. A pair whose cross-section residual
+//! exceeds `bundle_tolerance` is dropped. Finally the best pairs win greedily over all well pairs,
+//! so every port has at most one link.
+//!
+//! Confidence (0..1) of a link: how well its angles, cross-section residual and radius difference
+//! fit the expected port errors (`angle_sigma_deg`, `position_sigma`, `radius_sigma`; the geometric
+//! mean of the four likelihoods), times how distinct the pairing is from the best alternative for
+//! either port — within the chosen layout and against other layouts of the bundle. Two equally
+//! good explanations give about 0.5: such a link should be confirmed by the user
+//! (`wellbim network link`).
 
 use super::assets::{CableAsset, CableRun, LinkAsset, PortAsset};
 use super::build::seg_dist;
@@ -16,6 +26,7 @@ use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, HashMap, HashSet};
 
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
 pub struct LinkOptions {
     /// Longest duct (horizontal metres) between two ports.
     pub max_distance: f64,
@@ -30,6 +41,13 @@ pub struct LinkOptions {
     pub bundle_tolerance: f64,
     /// Links below this confidence are not stored.
     pub min_confidence: f64,
+    /// Expected error of a port's position (m, per axis): scales the cross-section residual in the
+    /// confidence.
+    pub position_sigma: f64,
+    /// Expected error of a port's direction (degrees): scales the duct-line angles in the confidence.
+    pub angle_sigma_deg: f64,
+    /// Expected error of a port's radius (m): scales the radius difference in the confidence.
+    pub radius_sigma: f64,
 }
 
 impl Default for LinkOptions {
@@ -38,10 +56,15 @@ impl Default for LinkOptions {
             max_distance: 150.0,
             max_angle_deg: 12.0,
             max_slope: 0.15,
-            radius_abs_tol: 0.01,
-            radius_rel_tol: 0.35,
-            bundle_tolerance: 0.12,
-            min_confidence: 0.05,
+            // wide: a cables stage measures radii to a few mm, and sample radii span 20–45 mm, so
+            // the radius is soft evidence (in the confidence), the gate only drops clear misfits
+            radius_abs_tol: 0.03,
+            radius_rel_tol: 0.5,
+            bundle_tolerance: 0.1,
+            min_confidence: 0.02,
+            position_sigma: 0.015,
+            angle_sigma_deg: 4.0,
+            radius_sigma: 0.005,
         }
     }
 }
@@ -102,7 +125,10 @@ struct Candidate {
     p: usize,
     q: usize,
     distance: f64,
+    /// The larger of the two ports' angles to the duct line (degrees).
     angle: f64,
+    angle_p: f64,
+    angle_q: f64,
     dradius: f64,
 }
 
@@ -230,12 +256,15 @@ pub fn find_links(
                     if blocked {
                         continue;
                     }
-                    let angle = angle_deg(pd, u).max(angle_deg(qd, [-u[0], -u[1]]));
+                    let angle_p = angle_deg(pd, u);
+                    let angle_q = angle_deg(qd, [-u[0], -u[1]]);
                     cands.push(Candidate {
                         p: i,
                         q: j,
                         distance: dist,
-                        angle,
+                        angle: angle_p.max(angle_q),
+                        angle_p,
+                        angle_q,
                         dradius: dr,
                     });
                 }
@@ -253,122 +282,21 @@ pub fn find_links(
         };
         groups.entry(g).or_default().push(k);
     }
-    struct Scored {
-        cand: usize,
-        offset: f64,
-        score: f64,
-    }
     let mut scored: Vec<Scored> = Vec::new();
     for ((wa, _), ks) in &groups {
-        // Orient: side A = ports of well `wa`.
-        let side = |k: usize| -> (usize, usize) {
-            let c = &cands[k];
-            if &ports[c.p].well_id == wa {
-                (c.p, c.q)
-            } else {
-                (c.q, c.p)
-            }
-        };
-        let mut pa: Vec<usize> = ks.iter().map(|&k| side(k).0).collect();
-        let mut pb: Vec<usize> = ks.iter().map(|&k| side(k).1).collect();
-        pa.sort_unstable();
-        pa.dedup();
-        pb.sort_unstable();
-        pb.dedup();
-        let mean = |v: &[usize]| {
-            let n = v.len() as f64;
-            let s = v.iter().fold([0.0; 3], |s, &i| {
-                let p = ports[i].position;
-                [s[0] + p[0], s[1] + p[1], s[2] + p[2]]
-            });
-            [s[0] / n, s[1] / n, s[2] / n]
-        };
-        let ca = mean(&pa);
-        let cb = mean(&pb);
-        let Some(u) = unit2([cb[0] - ca[0], cb[1] - ca[1]]) else {
-            continue;
-        };
-        let v = [-u[1], u[0]];
-        // cross-section coordinates relative to each side's centroid
-        let xs = |i: usize, c: [f64; 3]| {
-            let p = ports[i].position;
-            [(p[0] - c[0]) * v[0] + (p[1] - c[1]) * v[1], p[2] - c[2]]
-        };
-        // translation between the two cross-sections, refined from the matches
-        let mut shift = [0.0, 0.0];
-        let mut chosen: Vec<(usize, f64)> = Vec::new();
-        for _round in 0..3 {
-            let mut pairs: Vec<(f64, usize)> = ks
-                .iter()
-                .map(|&k| {
-                    let (i, j) = side(k);
-                    let a = xs(i, ca);
-                    let b = xs(j, cb);
-                    let r = ((b[0] - a[0] - shift[0]).powi(2) + (b[1] - a[1] - shift[1]).powi(2)).sqrt();
-                    (r, k)
-                })
-                .collect();
-            pairs.sort_by(|x, y| x.0.total_cmp(&y.0));
-            let mut used: HashSet<usize> = HashSet::new();
-            chosen.clear();
-            for (r, k) in pairs {
-                let (i, j) = side(k);
-                if used.contains(&i) || used.contains(&j) {
-                    continue;
-                }
-                used.insert(i);
-                used.insert(j);
-                chosen.push((k, r));
-            }
-            if chosen.is_empty() {
-                break;
-            }
-            let n = chosen.len() as f64;
-            let mut s = [0.0, 0.0];
-            for &(k, _) in &chosen {
-                let (i, j) = side(k);
-                let a = xs(i, ca);
-                let b = xs(j, cb);
-                s[0] += b[0] - a[0];
-                s[1] += b[1] - a[1];
-            }
-            shift = [s[0] / n, s[1] / n];
-        }
-        for (k, r) in chosen {
-            if r > opts.bundle_tolerance {
-                continue;
-            }
-            let c = &cands[k];
-            let sa = opts.max_angle_deg / 2.0;
-            let sr = opts.bundle_tolerance / 2.0;
-            let srad = opts
-                .radius_abs_tol
-                .max(0.2 * ports[c.p].radius.max(ports[c.q].radius));
-            let conf =
-                (-0.5 * ((c.angle / sa).powi(2) + (r / sr).powi(2) + (c.dradius / srad).powi(2))).exp();
-            scored.push(Scored {
-                cand: k,
-                offset: r,
-                score: conf * (1.0 - 0.2 * c.distance / opts.max_distance),
-            });
-        }
+        scored.extend(match_bundle(ports, &cands, ks, wa, opts));
     }
-    scored.sort_by(|a, b| b.score.total_cmp(&a.score));
+    // Best pairs first over all well pairs; every port keeps at most one link.
+    scored.sort_by(|a, b| {
+        b.confidence
+            .total_cmp(&a.confidence)
+            .then_with(|| cands[a.cand].distance.total_cmp(&cands[b.cand].distance))
+    });
     let mut used: HashSet<usize> = HashSet::new();
     let mut out = Vec::new();
     for s in scored {
         let c = &cands[s.cand];
-        if used.contains(&c.p) || used.contains(&c.q) {
-            continue;
-        }
-        let sa = opts.max_angle_deg / 2.0;
-        let sr = opts.bundle_tolerance / 2.0;
-        let srad = opts
-            .radius_abs_tol
-            .max(0.2 * ports[c.p].radius.max(ports[c.q].radius));
-        let confidence =
-            (-0.5 * ((c.angle / sa).powi(2) + (s.offset / sr).powi(2) + (c.dradius / srad).powi(2))).exp();
-        if confidence < opts.min_confidence {
+        if used.contains(&c.p) || used.contains(&c.q) || s.confidence < opts.min_confidence {
             continue;
         }
         used.insert(c.p);
@@ -383,7 +311,7 @@ pub fn find_links(
             port_b: q.id.clone(),
             well_a: p.well_id.clone(),
             well_b: q.well_id.clone(),
-            confidence,
+            confidence: s.confidence,
             distance: c.distance,
             angle_deg: c.angle,
             offset: s.offset,
@@ -391,6 +319,185 @@ pub fn find_links(
     }
     out.sort_by(|a, b| a.port_a.cmp(&b.port_a));
     out
+}
+
+/// A candidate pair that survived bundle matching, with its confidence.
+struct Scored {
+    cand: usize,
+    offset: f64,
+    confidence: f64,
+}
+
+/// One-to-one matching of the candidate pairs between two wells (`ks`, side A = ports of well
+/// `wa`) in the duct bank's cross-section.
+///
+/// Each port gets cross-section coordinates (lateral along the horizontal normal of the line
+/// between the two sides' port centroids, and height), in one common frame for both sides. A duct
+/// bank keeps its layout from one well to the next, so for the true pairs the coordinates differ by
+/// one common translation (the bank's slope and any error of the line's direction), whatever ports
+/// are missing on either side. Every candidate pair proposes that translation; the proposal whose
+/// one-to-one assignment has the largest support (pairs within `bundle_tolerance`, weighted by their
+/// residual) wins, refined to the mean of its pairs.
+fn match_bundle(
+    ports: &[PortAsset],
+    cands: &[Candidate],
+    ks: &[usize],
+    wa: &str,
+    opts: &LinkOptions,
+) -> Vec<Scored> {
+    let side = |k: usize| -> (usize, usize) {
+        let c = &cands[k];
+        if ports[c.p].well_id == wa {
+            (c.p, c.q)
+        } else {
+            (c.q, c.p)
+        }
+    };
+    let mut pa: Vec<usize> = ks.iter().map(|&k| side(k).0).collect();
+    let mut pb: Vec<usize> = ks.iter().map(|&k| side(k).1).collect();
+    pa.sort_unstable();
+    pa.dedup();
+    pb.sort_unstable();
+    pb.dedup();
+    let mean = |v: &[usize]| {
+        let n = v.len() as f64;
+        let s = v.iter().fold([0.0; 2], |s, &i| {
+            let p = ports[i].position;
+            [s[0] + p[0], s[1] + p[1]]
+        });
+        [s[0] / n, s[1] / n]
+    };
+    let ca = mean(&pa);
+    let cb = mean(&pb);
+    let Some(u) = unit2([cb[0] - ca[0], cb[1] - ca[1]]) else {
+        return Vec::new();
+    };
+    let v = [-u[1], u[0]];
+    let xs = |i: usize| {
+        let p = ports[i].position;
+        [(p[0] - ca[0]) * v[0] + (p[1] - ca[1]) * v[1], p[2]]
+    };
+    // per candidate: the translation it proposes (B minus A in the cross-section)
+    let diff: Vec<[f64; 2]> = ks
+        .iter()
+        .map(|&k| {
+            let (i, j) = side(k);
+            let (a, b) = (xs(i), xs(j));
+            [b[0] - a[0], b[1] - a[1]]
+        })
+        .collect();
+    let tol = opts.bundle_tolerance;
+    let sig_p = std::f64::consts::SQRT_2 * opts.position_sigma.max(1e-4);
+    let sig_a = opts.angle_sigma_deg.max(1e-3);
+    let sig_r = std::f64::consts::SQRT_2 * opts.radius_sigma.max(1e-4);
+    let resid = |m: usize, t: [f64; 2]| ((diff[m][0] - t[0]).powi(2) + (diff[m][1] - t[1]).powi(2)).sqrt();
+    // how well a candidate's angles and radii fit a duct (independent of the translation)
+    let fit: Vec<f64> = ks
+        .iter()
+        .map(|&k| {
+            let c = &cands[k];
+            (-0.5 * ((c.angle_p / sig_a).powi(2) + (c.angle_q / sig_a).powi(2) + (c.dradius / sig_r).powi(2)))
+                .exp()
+        })
+        .collect();
+    // greedy one-to-one assignment under translation t: (score, chosen candidates as ks positions)
+    // layout support of an assignment: its pairs weighted by their residual only
+    // (Tukey's biweight of the residual: a pair at the tolerance counts nothing)
+    let weight = |r: f64| (1.0 - (r / tol).powi(2)).max(0.0).powi(2);
+    let support =
+        |t: [f64; 2], chosen: &[usize]| -> f64 { chosen.iter().map(|&m| weight(resid(m, t))).sum() };
+    let assign = |t: [f64; 2]| -> (f64, Vec<usize>) {
+        let mut order: Vec<(f64, usize)> = (0..ks.len())
+            .filter(|&m| resid(m, t) <= tol)
+            // the layout decides (a pair within tolerance counts up to one); angles and radii,
+            // which cannot tell neighbouring ducts of a bank apart, only break ties
+            .map(|m| (weight(resid(m, t)) + 0.1 * fit[m], m))
+            .collect();
+        order.sort_by(|x, y| y.0.total_cmp(&x.0).then(x.1.cmp(&y.1)));
+        let mut used: HashSet<usize> = HashSet::new();
+        let mut chosen = Vec::new();
+        let mut score = 0.0;
+        for (w, m) in order {
+            let (i, j) = side(ks[m]);
+            if used.contains(&i) || used.contains(&j) {
+                continue;
+            }
+            used.insert(i);
+            used.insert(j);
+            chosen.push(m);
+            score += w;
+        }
+        (score, chosen)
+    };
+    // every candidate proposes a translation, refined to the mean of its assignment
+    // (score, translation, assignment, layout support)
+    let mut hyps: Vec<(f64, [f64; 2], Vec<usize>, f64)> = Vec::new();
+    for seed in 0..ks.len() {
+        let mut t = diff[seed];
+        let mut result = assign(t);
+        for _ in 0..2 {
+            if result.1.is_empty() {
+                break;
+            }
+            let n = result.1.len() as f64;
+            t = result
+                .1
+                .iter()
+                .fold([0.0, 0.0], |s, &m| [s[0] + diff[m][0] / n, s[1] + diff[m][1] / n]);
+            result = assign(t);
+        }
+        let sup = support(t, &result.1);
+        hyps.push((result.0, t, result.1, sup));
+    }
+    let Some(bi) = (0..hyps.len()).max_by(|&x, &y| hyps[x].0.total_cmp(&hyps[y].0).then(y.cmp(&x))) else {
+        return Vec::new();
+    };
+    let (_, t, chosen, best_support) = hyps[bi].clone();
+    const KAPPA: i32 = 4;
+    chosen
+        .iter()
+        .map(|&m| {
+            let k = ks[m];
+            let (i, j) = side(k);
+            let r = resid(m, t);
+            // the best alternative for either port under the same translation
+            let r_alt = (0..ks.len())
+                .filter(|&o| o != m)
+                .filter(|&o| {
+                    let (x, y) = side(ks[o]);
+                    x == i || y == j
+                })
+                .map(|o| resid(o, t))
+                .fold(f64::INFINITY, f64::min);
+            let like = |r: f64| (-0.5 * (r / sig_p).powi(2)).exp();
+            let distinct = like(r) / (like(r) + like(r_alt)).max(1e-300);
+            // the best other layout of the bundle that pairs either port differently: two
+            // layouts with the same support are a coin flip (angles and radii, which only broke
+            // the tie, cannot tell neighbouring ducts apart)
+            let rival = hyps
+                .iter()
+                .filter(|h| !h.2.contains(&m))
+                .filter(|h| {
+                    h.2.iter().any(|&o| {
+                        let (x, y) = side(ks[o]);
+                        x == i || y == j
+                    })
+                })
+                .map(|h| h.3)
+                .fold(0.0, f64::max);
+            let unique =
+                best_support.powi(KAPPA) / (best_support.powi(KAPPA) + rival.powi(KAPPA)).max(1e-300);
+            // goodness of fit: the mean of the four terms' log-likelihoods (angles at both ends,
+            // radius, cross-section residual), so that one 3σ term does not make a link unlikely
+            // when nothing else explains its ports
+            let geometric = ((fit[m] * like(r)).max(1e-300).ln() / 4.0).exp();
+            Scored {
+                cand: k,
+                offset: r,
+                confidence: geometric * distinct * unique,
+            }
+        })
+        .collect()
 }
 
 /// Chains cables through links into runs (≥ 2 cables). A cable continues through the port at its

@@ -340,7 +340,8 @@ pub fn generate_network(opts: &NetworkOptions) -> Result<Network> {
                 arms: [a, b],
                 lateral: [p.2, p.3],
                 height: [p.4, p.5],
-                radius: rng.range(0.02, 0.045),
+                // the run's cable: the same radius in every well it passes through
+                radius: run_radius[p.6],
             });
             spec_run.push(p.6);
         }
@@ -387,10 +388,30 @@ pub fn generate_network(opts: &NetworkOptions) -> Result<Network> {
         pose.translation = [w[0] - pj[0], w[1] - pj[1], floors[i] - t.floor_z];
         // control points on the walls
         let mut cr = Rng::stream(seed, 77);
+        // targets spread evenly along the walls (by perimeter, not by vertex: rounded corners have
+        // many vertices), at rising heights
         let m = t.outline.len();
+        let edge = |i: usize| {
+            let (a, b) = (t.outline[i], t.outline[(i + 1) % m]);
+            ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2)).sqrt()
+        };
+        let perimeter: f64 = (0..m).map(edge).sum();
+        let on_wall = |s: f64| {
+            let mut s = s.rem_euclid(perimeter.max(1e-9));
+            for i in 0..m {
+                let l = edge(i);
+                if s <= l || i + 1 == m {
+                    let (a, b) = (t.outline[i], t.outline[(i + 1) % m]);
+                    let f = if l > 0.0 { (s / l).min(1.0) } else { 0.0 };
+                    return [a[0] + f * (b[0] - a[0]), a[1] + f * (b[1] - a[1])];
+                }
+                s -= l;
+            }
+            t.outline[0]
+        };
         let control_points = (0..6)
             .map(|k| {
-                let v = t.outline[(k * m / 6) % m.max(1)];
+                let v = on_wall(perimeter * (k as f64 + 0.5) / 6.0);
                 let scan = [v[0], v[1], t.floor_z + 0.3 + 0.25 * k as f64];
                 let wp = pose.apply_point(scan);
                 ControlPoint {
