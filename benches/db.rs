@@ -71,11 +71,10 @@ fn recon(i: usize) -> Reconstruction {
     }
 }
 
-fn build(path: &std::path::Path) -> Database {
-    let mut db = Database::open(path).unwrap();
+fn inputs() -> Vec<WellInput> {
     let crs = Crs::from_epsg(4547).unwrap();
     let mut rng = Rng::new(5);
-    let inputs: Vec<WellInput> = (0..SIDE * SIDE)
+    (0..SIDE * SIDE)
         .map(|i| {
             let (gx, gy) = ((i % SIDE) as f64, (i / SIDE) as f64);
             let origin = [E0 + gx * SPACING + rng.range(-2.0, 2.0), N0 + gy * SPACING, 20.0];
@@ -95,14 +94,18 @@ fn build(path: &std::path::Path) -> Database {
                 params: serde_json::Value::Null,
             }
         })
-        .collect();
-    db.import_batch(&inputs).unwrap();
+        .collect()
+}
+
+fn build(path: &std::path::Path) -> Database {
+    let mut db = Database::open(path).unwrap();
+    db.import_batch(&inputs()).unwrap();
     db
 }
 
 fn bench(c: &mut Criterion) {
     let dir = tempfile::tempdir().unwrap();
-    let db = build(&dir.path().join("bench.gpkg"));
+    let mut db = build(&dir.path().join("bench.gpkg"));
     let mid = [E0 + 50.0 * SPACING, N0 + 50.0 * SPACING];
     let n = db
         .query(&Query {
@@ -139,6 +142,22 @@ fn bench(c: &mut Criterion) {
             })
             .unwrap()
         })
+    });
+    // Re-importing one changed well in the middle of the network relinks only around it
+    // (incremental relinking) and rewrites only the runs through it.
+    let mut one = inputs().swap_remove(50 * SIDE + 50);
+    let mut k = 0u64;
+    g.sample_size(20);
+    g.bench_function("reimport_one_well", |b| {
+        b.iter(|| {
+            k += 1;
+            one.reconstruction.source.sha256 = format!("{:064x}", 1_000_000 + k);
+            db.import(&one).unwrap()
+        })
+    });
+    g.sample_size(10);
+    g.bench_function("relink_all", |b| {
+        b.iter(|| db.relink(&Default::default()).unwrap())
     });
     g.finish();
 }

@@ -49,8 +49,99 @@ pub struct WellRecord {
     pub ports: Vec<PortAsset>,
 }
 
-/// Ends farther than this from the outline (and not attributed to a wall) do not become ports.
+/// Ends within this distance of the outline become ports where they are.
 pub const PORT_MAX_WALL_DISTANCE: f64 = 0.25;
+/// A cable end farther from the outline (the scan did not see the cable's last stretch into its
+/// duct, e.g. deep in an arm) becomes a port where its straight continuation meets a wall, when that
+/// is at most this far (plan metres).
+pub const PORT_MAX_EXTRAPOLATION: f64 = 2.5;
+/// Arc length of the centreline's last stretch whose chord gives the continuation's direction.
+const EXTRAPOLATION_CHORD: f64 = 0.6;
+
+/// First crossing of the ray p + t·d (t > 0, plan, d unit) with the closed polygon: t.
+fn ray_to_boundary(poly: &[[f64; 2]], p: [f64; 2], d: [f64; 2]) -> Option<f64> {
+    let n = poly.len();
+    let mut best: Option<f64> = None;
+    for i in 0..n {
+        let (a, b) = (poly[i], poly[(i + 1) % n]);
+        let e = [b[0] - a[0], b[1] - a[1]];
+        let den = d[0] * e[1] - d[1] * e[0];
+        if den.abs() < 1e-12 {
+            continue;
+        }
+        let w = [a[0] - p[0], a[1] - p[1]];
+        let t = (w[0] * e[1] - w[1] * e[0]) / den;
+        let s = (w[0] * d[1] - w[1] * d[0]) / den;
+        if t > 1e-9 && (-1e-9..=1.0 + 1e-9).contains(&s) && best.is_none_or(|x| t < x) {
+            best = Some(t);
+        }
+    }
+    best
+}
+
+/// The continuation of a cable end into its wall: the direction of the chord over the centreline's
+/// last [`EXTRAPOLATION_CHORD`] metres (less noisy than a local tangent), oriented like `dir`.
+fn end_chord(centerline: &[[f64; 3]], end: usize, dir: [f64; 3]) -> Option<[f64; 3]> {
+    let pts: Vec<[f64; 3]> = if end == 0 {
+        centerline.to_vec()
+    } else {
+        centerline.iter().rev().copied().collect()
+    };
+    let p0 = *pts.first()?;
+    let mut acc = 0.0;
+    let mut far = None;
+    for w in pts.windows(2) {
+        acc +=
+            ((w[1][0] - w[0][0]).powi(2) + (w[1][1] - w[0][1]).powi(2) + (w[1][2] - w[0][2]).powi(2)).sqrt();
+        if acc >= EXTRAPOLATION_CHORD {
+            far = Some(w[1]);
+            break;
+        }
+    }
+    let q = far?;
+    let c = [p0[0] - q[0], p0[1] - q[1], p0[2] - q[2]];
+    let l = (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt();
+    if l < 0.5 * EXTRAPOLATION_CHORD {
+        return None;
+    }
+    let c = [c[0] / l, c[1] / l, c[2] / l];
+    // the chord must agree with the end's own direction (within 20°)
+    (c[0] * dir[0] + c[1] * dir[1] + c[2] * dir[2] >= 20f64.to_radians().cos() * norm3(dir)).then_some(c)
+}
+
+fn norm3(v: [f64; 3]) -> f64 {
+    (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()
+}
+
+/// Where a cable end meets the wall: the end itself when it is near the outline (or attributed to
+/// a wall by the pipeline and no wall is within reach of its continuation), else the continuation's
+/// crossing with the outline within [`PORT_MAX_EXTRAPOLATION`]. None: not a port.
+fn port_position(
+    contour: &[[f64; 2]],
+    centerline: &[[f64; 3]],
+    end: usize,
+    e: &crate::pipeline::types::CableEnd,
+) -> Option<[f64; 3]> {
+    let p = e.point;
+    if boundary_distance(contour, [p[0], p[1]]) <= PORT_MAX_WALL_DISTANCE {
+        return Some(p);
+    }
+    let extrapolated = point_in_polygon(contour, [p[0], p[1]])
+        .then(|| end_chord(centerline, end, e.direction))
+        .flatten()
+        .and_then(|d| {
+            let h = (d[0] * d[0] + d[1] * d[1]).sqrt();
+            if h < 0.5 {
+                return None; // mostly vertical: not heading for a wall
+            }
+            let t = ray_to_boundary(contour, [p[0], p[1]], [d[0] / h, d[1] / h])?;
+            (t <= PORT_MAX_EXTRAPOLATION).then(|| {
+                let slope = (d[2] / h).clamp(-0.15, 0.15);
+                [p[0] + d[0] / h * t, p[1] + d[1] / h * t, p[2] + slope * t]
+            })
+        });
+    extrapolated.or(e.wall.map(|_| p))
+}
 const NECK_SEGMENTS: usize = 32;
 
 fn signed_area(p: &[[f64; 2]]) -> f64 {
@@ -311,14 +402,13 @@ pub fn georeference(input: &WellInput) -> Result<WellRecord> {
             run_id: None,
         });
         for (k, e) in c.ends.iter().enumerate() {
-            let near_wall = boundary_distance(&contour, [e.point[0], e.point[1]]) <= PORT_MAX_WALL_DISTANCE;
-            if e.wall.is_none() && !near_wall {
-                continue;
-            }
             let dn = (e.direction[0].powi(2) + e.direction[1].powi(2) + e.direction[2].powi(2)).sqrt();
-            if dn.is_nan() || dn <= 0.0 || !dn.is_finite() {
+            if dn.is_nan() || dn <= 0.0 || !dn.is_finite() || e.point.iter().any(|v| !v.is_finite()) {
                 continue;
             }
+            let Some(position) = port_position(&contour, &c.centerline, k, e) else {
+                continue;
+            };
             ports.push(PortAsset {
                 id: format!(
                     "{cid}:{}",
@@ -332,7 +422,7 @@ pub fn georeference(input: &WellInput) -> Result<WellRecord> {
                 ),
                 well_id: input.id.clone(),
                 cable_id: cid.clone(),
-                position: t.apply_point(e.point),
+                position: t.apply_point(position),
                 direction: t.apply_direction(e.direction),
                 radius: c.radius * s,
             });

@@ -1373,6 +1373,11 @@ fn relink_conn(
 ) -> Result<RelinkReport> {
     let e = sql_err(path);
     let reach = opts.max_distance + 2.0 * build::PORT_MAX_WALL_DISTANCE + 1.0;
+    // a change touching a large part of the network (bulk loads) relinks everything
+    let total: i64 = c
+        .query_row("SELECT count(*) FROM wells", [], |r| r.get(0))
+        .map_err(e)?;
+    let scope = scope.filter(|s| (s.len() as i64) * 4 < total);
     let (region, pool) = match scope {
         None => (None, None),
         Some(s) => {
