@@ -53,12 +53,7 @@ impl PointGrid {
             let c = |k: usize| (((p[k] - origin[k]) * inv).floor() as i64).clamp(0, MAX_CELLS - 1) as u64;
             (c(0) << (2 * BITS)) | (c(1) << BITS) | c(2)
         };
-        let mut tagged: Vec<(u64, u32)> = positions
-            .par_iter()
-            .enumerate()
-            .map(|(i, p)| (key_of(p), i as u32))
-            .collect();
-        tagged.par_sort_unstable();
+        let tagged = sort_by_key(positions.par_iter().map(key_of).collect());
         let mut keys = Vec::new();
         let mut starts = Vec::new();
         for (j, t) in tagged.iter().enumerate() {
@@ -132,6 +127,68 @@ impl PointGrid {
             }
         }
     }
+}
+
+/// `(key, index)` for every key, sorted by key and, for equal keys, by index (the order
+/// `par_sort_unstable` of the pairs gives), in linear time plus small sorts: one counting pass
+/// distributes the pairs into buckets by the key's high bits (stable, so indices stay ascending within
+/// a bucket), then the buckets — a few dozen pairs each on average — are sorted in parallel. A
+/// comparison sort of 10M pairs was half the CPU time of a 10M-point reconstruction.
+pub(crate) fn sort_by_key(keys: Vec<u64>) -> Vec<(u64, u32)> {
+    let n = keys.len();
+    assert!(n <= u32::MAX as usize, "too many points for one grid");
+    if n < 1 << 14 {
+        let mut t: Vec<(u64, u32)> = keys.into_iter().enumerate().map(|(i, k)| (k, i as u32)).collect();
+        t.sort_unstable();
+        return t;
+    }
+    let (lo, hi) = keys
+        .par_iter()
+        .fold(|| (u64::MAX, 0u64), |(a, b), &k| (a.min(k), b.max(k)))
+        .reduce(|| (u64::MAX, 0u64), |x, y| (x.0.min(y.0), x.1.max(y.1)));
+    let range_bits = 64 - (hi - lo).leading_zeros();
+    // About 64 pairs per bucket, between 2^8 and 2^20 buckets.
+    let bucket_bits = (usize::BITS - n.leading_zeros()).saturating_sub(6).clamp(8, 20);
+    let shift = range_bits.saturating_sub(bucket_bits);
+    let n_buckets = (((hi - lo) >> shift) + 1) as usize;
+    let bucket = |k: u64| ((k - lo) >> shift) as usize;
+    // Histograms per chunk in parallel, summed in chunk order.
+    let chunk = n.div_ceil(rayon::current_num_threads().max(1) * 4).max(1 << 16);
+    let hists: Vec<Vec<u32>> = keys
+        .par_chunks(chunk)
+        .map(|c| {
+            let mut h = vec![0u32; n_buckets];
+            for &k in c {
+                h[bucket(k)] += 1;
+            }
+            h
+        })
+        .collect();
+    let mut start = vec![0u32; n_buckets + 1];
+    for h in &hists {
+        for (b, &c) in h.iter().enumerate() {
+            start[b + 1] += c;
+        }
+    }
+    for b in 0..n_buckets {
+        start[b + 1] += start[b];
+    }
+    drop(hists);
+    let mut next = start.clone();
+    let mut out = vec![(0u64, 0u32); n];
+    for (i, &k) in keys.iter().enumerate() {
+        let b = bucket(k);
+        out[next[b] as usize] = (k, i as u32);
+        next[b] += 1;
+    }
+    drop(keys);
+    out.par_chunk_by_mut(|a, b| bucket(a.0) == bucket(b.0))
+        .for_each(|c| {
+            if c.len() > 1 {
+                c.sort_unstable();
+            }
+        });
+    out
 }
 
 fn d2(a: &[f64; 3], b: &[f64; 3]) -> f64 {
@@ -209,6 +266,71 @@ pub(crate) fn has_k_neighbours(positions: &[[f64; 3]], radius: f64, k: usize) ->
     Some(keep)
 }
 
+/// A hasher for cell keys (already well spread integers): one multiply, no SipHash.
+#[derive(Default)]
+struct KeyHasher(u64);
+
+impl std::hash::Hasher for KeyHasher {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.write_u64(self.0 ^ u64::from(b));
+        }
+    }
+    fn write_u64(&mut self, k: u64) {
+        self.0 = (k ^ (k >> 31)).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+    }
+}
+
+type KeySet = std::collections::HashSet<u64, std::hash::BuildHasherDefault<KeyHasher>>;
+
+/// The positions lying in the 3×3×3 blocks of cells (edge `cell`, anchored at `lo`) around the
+/// points `picks`; `None` when the extent needs more than 2^21 cells along an axis.
+fn near_cells(
+    positions: &[[f64; 3]],
+    picks: &[usize],
+    lo: [f64; 3],
+    hi: [f64; 3],
+    cell: f64,
+) -> Option<Vec<[f64; 3]>> {
+    for k in 0..3 {
+        if !(cell > 0.0) || ((hi[k] - lo[k]) / cell).ceil() as i64 + 4 >= MAX_CELLS {
+            return None;
+        }
+    }
+    let inv = 1.0 / cell;
+    // +1 so that the block around cell 0 has no negative coordinate.
+    let coords = |p: &[f64; 3]| -> [u64; 3] {
+        let c = |k: usize| (((p[k] - lo[k]) * inv).floor() as i64 + 1).clamp(0, MAX_CELLS - 1) as u64;
+        [c(0), c(1), c(2)]
+    };
+    let pack = |c: [u64; 3]| (c[0] << (2 * BITS)) | (c[1] << BITS) | c[2];
+    let mut set = KeySet::default();
+    for &i in picks {
+        let c = coords(&positions[i]);
+        for dx in 0..3 {
+            for dy in 0..3 {
+                for dz in 0..3 {
+                    set.insert(pack([c[0] + dx - 1, c[1] + dy - 1, c[2] + dz - 1]));
+                }
+            }
+        }
+    }
+    if set.len() as f64 > 0.5 * positions.len() as f64 {
+        return Some(positions.to_vec());
+    }
+    Some(
+        positions
+            .par_iter()
+            .with_min_len(4096)
+            .filter(|p| set.contains(&pack(coords(p))))
+            .copied()
+            .collect(),
+    )
+}
+
 /// Median distance to the nearest non-coincident other point over a seeded sample (grid search).
 pub(crate) fn median_spacing(positions: &[[f64; 3]], sample: usize) -> Option<f64> {
     let n = positions.len();
@@ -238,7 +360,13 @@ pub(crate) fn median_spacing(positions: &[[f64; 3]], sample: usize) -> Option<f6
         (0..sample).map(|_| rng.below(n)).collect()
     };
     for _ in 0..6 {
-        let Some(grid) = PointGrid::new(positions, cell) else {
+        // Only the points in the 3×3×3 cells around a sampled point can be its nearest within one
+        // cell: the grid is built over those (a hash-set pass instead of sorting the whole cloud).
+        let Some(near) = near_cells(positions, &picks, lo, hi, cell) else {
+            cell *= 4.0;
+            continue;
+        };
+        let Some(grid) = PointGrid::new(&near, cell) else {
             cell *= 4.0;
             continue;
         };
@@ -280,6 +408,28 @@ pub(crate) fn median_spacing(positions: &[[f64; 3]], sample: usize) -> Option<f6
 mod tests {
     use super::*;
     use crate::rng::Rng;
+
+    #[test]
+    fn bucket_sort_matches_a_comparison_sort() {
+        let mut r = Rng::new(9);
+        for n in [0usize, 1, 100, 20_000, 150_000] {
+            // Clustered keys with many duplicates, like cell keys of a surface scan.
+            let keys: Vec<u64> = (0..n)
+                .map(|_| {
+                    let base = (r.below(50) as u64) << 42;
+                    base | ((r.below(300) as u64) << 21) | r.below(40) as u64
+                })
+                .collect();
+            let mut want: Vec<(u64, u32)> = keys.iter().enumerate().map(|(i, &k)| (k, i as u32)).collect();
+            want.sort_unstable();
+            assert_eq!(sort_by_key(keys), want, "n = {n}");
+        }
+        let same = vec![7u64; 40_000];
+        assert!(sort_by_key(same)
+            .iter()
+            .enumerate()
+            .all(|(i, t)| t.1 as usize == i));
+    }
 
     #[test]
     fn neighbour_counts_match_brute_force() {

@@ -102,19 +102,19 @@ pub fn voxel_downsample(cloud: &PointCloud, opts: &VoxelOptions) -> Result<Downs
         }
         key
     };
-    let keys: Vec<u64> = cloud.positions.par_iter().map(key_of).collect();
-    let mut order: Vec<u32> = (0..cloud.len() as u32).collect();
-    order.par_sort_unstable_by_key(|&i| (keys[i as usize], i));
+    let sorted = super::grid::sort_by_key(cloud.positions.par_iter().map(key_of).collect());
 
     // Run boundaries of equal keys.
     let mut offsets: Vec<u32> = Vec::with_capacity(cloud.len() / 4 + 1);
-    for (j, w) in order.iter().enumerate() {
-        if j == 0 || keys[*w as usize] != keys[order[j - 1] as usize] {
+    for (j, t) in sorted.iter().enumerate() {
+        if j == 0 || t.0 != sorted[j - 1].0 {
             offsets.push(j as u32);
         }
     }
-    offsets.push(order.len() as u32);
+    offsets.push(sorted.len() as u32);
     let n_leaves = offsets.len() - 1;
+    let order: Vec<u32> = sorted.par_iter().map(|t| t.1).collect();
+    drop(sorted);
 
     let positions: Vec<[f64; 3]> = (0..n_leaves)
         .into_par_iter()
