@@ -6,7 +6,7 @@
 //!
 //! Without `--radius`/`--voxel` the pipeline's own derivations from the measured spacing are used
 //! (and printed in `params`). Each stage is timed `--reps` times; the median and the minimum of the
-//! wall time, and the process CPU time (user + system, from /proc/self/stat) of the median run, are
+//! wall time, and the CPU time of all threads (from /proc/self/task/*/schedstat) of the median run, are
 //! reported in milliseconds.
 //!
 //! Stages: `read` (file → columnar cloud), `radius_outlier` (the filter alone, mask only),
@@ -22,19 +22,24 @@ use wellbim::filter::{
 use wellbim::pipeline::{reconstruct, ReconstructOptions, Source};
 use wellbim::segment::{segment, SegmentOptions};
 
-/// Process CPU time (user + system) in milliseconds, from /proc/self/stat; 0 where unavailable.
+/// CPU time of all threads of the process so far, in milliseconds: the sum of the run times in
+/// /proc/self/task/*/schedstat (nanoseconds; threads that ended are not counted, rayon's pool lives
+/// as long as the process). 0 where unavailable.
 fn cpu_ms() -> f64 {
-    let Ok(s) = std::fs::read_to_string("/proc/self/stat") else {
+    let Ok(tasks) = std::fs::read_dir("/proc/self/task") else {
         return 0.0;
     };
-    // Fields after the parenthesised command name: state is field 3, utime 14, stime 15.
-    let Some(rest) = s.rfind(')').map(|i| &s[i + 2..]) else {
-        return 0.0;
-    };
-    let f: Vec<&str> = rest.split_whitespace().collect();
-    let ticks = |k: usize| f.get(k - 3).and_then(|v| v.parse::<f64>().ok()).unwrap_or(0.0);
-    // Linux reports in USER_HZ, 100 on every mainstream configuration.
-    (ticks(14) + ticks(15)) * 10.0
+    let mut ns = 0.0;
+    for t in tasks.flatten() {
+        if let Ok(s) = std::fs::read_to_string(t.path().join("schedstat")) {
+            ns += s
+                .split_whitespace()
+                .next()
+                .and_then(|v| v.parse::<f64>().ok())
+                .unwrap_or(0.0);
+        }
+    }
+    ns * 1e-6
 }
 
 #[derive(serde::Serialize)]

@@ -201,19 +201,19 @@ fn d2(a: &[f64; 3], b: &[f64; 3]) -> f64 {
 pub(crate) fn has_k_neighbours(positions: &[[f64; 3]], radius: f64, k: usize) -> Option<Vec<bool>> {
     let grid = PointGrid::new(positions, radius / 3f64.sqrt())?;
     let r2 = radius * radius;
-    let mut keep_sorted = vec![false; grid.pos.len()];
+    // Cells with more than k points keep all of them (the common case on dense surfaces): only the
+    // other cells produce a result, so the fast path allocates nothing.
+    let mut keep_sorted = vec![true; grid.pos.len()];
     // Work per cell, in parallel. Columns are looked up ring by ring (own column, the 8 around it,
     // the 16 around those) and only while some point of the cell still lacks neighbours.
     let per_cell: Vec<(usize, Vec<bool>)> = (0..grid.cells())
         .into_par_iter()
         .with_min_len(64)
+        .filter(|&c| grid.cell_points(c).len() <= k)
         .map_init(
             || (Vec::new(), Vec::new()),
             |(ranges, counts): &mut (Vec<std::ops::Range<usize>>, Vec<usize>), c| {
                 let own = grid.cell_points(c);
-                if own.len() > k {
-                    return (own.start, vec![true; own.len()]);
-                }
                 let cc = grid.decode(c);
                 counts.clear();
                 counts.resize(own.len(), 0);

@@ -1,0 +1,149 @@
+#!/usr/bin/env python3
+"""Writes docs/performance.md (on stdout) from the JSON files benches/compare_open3d.sh left in WORK."""
+import argparse
+import datetime
+import json
+import os
+import platform
+import statistics
+
+
+def machine():
+    cpu, mem = "?", "?"
+    try:
+        for line in open("/proc/cpuinfo"):
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+        for line in open("/proc/meminfo"):
+            if line.startswith("MemTotal"):
+                mem = f"{int(line.split()[1]) / 1024 / 1024:.1f} GiB"
+                break
+    except OSError:
+        pass
+    load = " / ".join(f"{x:.1f}" for x in os.getloadavg())
+    return cpu, mem, load
+
+
+STAGES = [
+    ("read", "read", "read", "file → columnar cloud (Open3D: read_point_cloud)"),
+    ("radius_outlier", "radius_outlier", "radius_outlier", "same rule, same radius; kept counts must match"),
+    ("voxel_downsample", "voxel_downsample", "voxel_downsample", "one centroid per leaf, same leaf"),
+    ("RANSAC floor + walls", ("floor_ceiling", "walls"), "plane_loop",
+     "wellbim: floor/ceiling + wall planes; Open3D: segment_plane loop, same distance and iterations"),
+    ("  (same, wellbim incl. normals)", ("normals", "floor_ceiling", "walls"), "plane_loop",
+     "wellbim's planes use normals; Open3D's loop does not"),
+]
+
+
+def ms(step_map, names, key="median_ms"):
+    if isinstance(names, str):
+        names = (names,)
+    vals = [step_map.get(n, {}).get(key) for n in names]
+    if any(v is None for v in vals):
+        return None
+    return sum(vals)
+
+
+def fmt(v):
+    if v is None:
+        return "–"
+    return f"{v:,.0f}" if v >= 100 else f"{v:.1f}"
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--work", required=True)
+    ap.add_argument("--sizes", default="")
+    a = ap.parse_args()
+    cpu, mem, load = machine()
+    now = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+    o3d_version = "?"
+    out = []
+    p = out.append
+    p("# Performance")
+    p("")
+    p("Produced by `benches/compare_open3d.sh` (do not edit by hand; rerun the script). Every figure is")
+    p("the median of several runs; *wall* is elapsed time, *CPU* is user + system time of the process")
+    p("(both threads together). Ratios are Open3D ÷ wellbim: above 1 means wellbim is faster.")
+    p("")
+    p(f"- date: {now}")
+    p(f"- machine: {os.cpu_count()} CPUs ({platform.machine()}), {cpu}, {mem} RAM")
+    p(f"- load average when the report was written (1 / 5 / 15 min): {load} — the machine is shared;")
+    p("  wall times on a busy machine are inflated, CPU times much less so, and both tools ran")
+    p("  under the same conditions one after the other.")
+    p("- input: `wellbim sample --kind cross --seed 1 --points N` (PLY with labels), the same file for both")
+    p("")
+    for n in [s for s in a.sizes.split() if s]:
+        wpath, opath = f"{a.work}/wellbim-{n}.json", f"{a.work}/open3d-{n}.json"
+        if not (os.path.exists(wpath) and os.path.exists(opath)):
+            continue
+        w, o = json.load(open(wpath)), json.load(open(opath))
+        o3d_version = o.get("open3d", o3d_version)
+        wp = w["params"]
+        p(f"## Stages on {w['n_points']:,} points")
+        p("")
+        p(f"Parameters (wellbim's defaults for this scan, passed to both): radius {wp['radius']:.4f} m, "
+          f"min. {wp['nb_points']} other points (Open3D legacy `nb_points={wp['nb_points']}`), "
+          f"leaf {wp['voxel']:.3f} m, plane distance {wp['dist']} m, {wp['ransac_iterations']} RANSAC "
+          f"iterations; Open3D {o.get('open3d')}, {o['params']['planes']} planes at most.")
+        p("")
+        p("| stage | wellbim wall ms | wellbim CPU ms | Open3D wall ms | Open3D CPU ms | ratio (wall) | ratio (CPU) |")
+        p("|---|---:|---:|---:|---:|---:|---:|")
+        ws, os_ = w["steps"], o["steps"]
+        for label, wn, on, _ in STAGES:
+            ww, oo = ms(ws, wn), ms(os_, on)
+            wc = ms(ws, wn, "cpu_ms") if isinstance(wn, str) else None
+            oc = ms(os_, on, "cpu_ms")
+            r = f"{oo / ww:.1f}×" if ww and oo else "–"
+            rc = f"{oc / wc:.1f}×" if wc and oc else "–"
+            p(f"| {label} | {fmt(ww)} | {fmt(wc)} | {fmt(oo)} | {fmt(oc)} | {r} | {rc} |")
+        p("")
+        ror_w = ws["radius_outlier"]["points_out"]
+        ror_o = os_["radius_outlier"]["points_out"]
+        same = "identical" if ror_w == ror_o else "DIFFERENT"
+        p(f"Kept by the radius filter: wellbim {ror_w:,}, Open3D {ror_o:,} ({same}). "
+          f"Voxel output: wellbim {ws['voxel_downsample']['points_out']:,}, "
+          f"Open3D {os_['voxel_downsample']['points_out']:,} leaves (the grids are anchored differently). "
+          f"Open3D planes: {os_['plane_loop'].get('planes')}. RANSAC sub-stage CPU times are not "
+          f"measured separately (–). Whole in-memory chamber pipeline (cables off): "
+          f"{fmt(ws['chamber']['median_ms'])} ms wall, {fmt(ws['chamber']['cpu_ms'])} ms CPU.")
+        p("")
+    rows = {}
+    wpath = f"{a.work}/whole.jsonl"
+    if os.path.exists(wpath):
+        for line in open(wpath):
+            r = json.loads(line)
+            rows.setdefault(r["label"], []).append(r)
+    if rows:
+        p("## Whole process")
+        p("")
+        p("`/usr/bin/time -v wellbim --json -q reconstruct FILE` (read → JSON, sha256 of the file included);")
+        p("`sample N` is the generation of the N-point scan itself.")
+        p("")
+        p("| run | runs | wall s (median) | wall s (min) | CPU s (median) | peak RSS MB (max) |")
+        p("|---|---:|---:|---:|---:|---:|")
+        for label, rs in rows.items():
+            walls = [r["wall_s"] for r in rs]
+            p(f"| {label} | {len(rs)} | {statistics.median(walls):.2f} | {min(walls):.2f} | "
+              f"{statistics.median(r['cpu_s'] for r in rs):.2f} | {max(r['rss_mb'] for r in rs):,.0f} |")
+        p("")
+    p("## Targets (issue 7)")
+    p("")
+    p("| workload | target |")
+    p("|---|---|")
+    p("| 60k-point well, whole `wellbim reconstruct`, chamber + cables | ≤ 0.15 s |")
+    p("| 10M-point scan, whole process | ≤ 15 s, peak RSS ≤ 2.5 GB |")
+    p("| radius outlier removal, 1M points | ≤ 0.7 s and ≥ 20× faster than Open3D |")
+    p("| voxel downsample, 1M points | faster than Open3D |")
+    p("| RANSAC floor + walls, 1M points | ≥ 3× faster than Open3D's segment_plane loop |")
+    p("| import 100 wells into one GeoPackage | ≤ 10 s |")
+    p("")
+    p("Read the tables above against these; on a loaded machine compare CPU time ÷ cores as the lower")
+    p("bound of the wall time an idle machine would give.")
+    p("")
+    print("\n".join(out))
+
+
+if __name__ == "__main__":
+    main()
