@@ -9,6 +9,7 @@ mod index;
 
 pub use index::SpatialIndex;
 
+use rayon::prelude::*;
 use std::sync::OnceLock;
 
 /// An axis-aligned bounding box.
@@ -166,23 +167,21 @@ impl PointCloud {
 
     /// A new cloud with the points at `indices`, in that order, and all their attributes.
     pub fn select(&self, indices: &[usize]) -> PointCloud {
+        // Column by column, each gathered in parallel (10M-point clouds are selected from whole).
+        fn gather<T: Copy + Send + Sync>(v: &[T], indices: &[usize]) -> Vec<T> {
+            indices.par_iter().with_min_len(1 << 14).map(|&i| v[i]).collect()
+        }
         PointCloud {
-            positions: indices.iter().map(|&i| self.positions[i]).collect(),
-            intensity: self
-                .intensity
-                .as_ref()
-                .map(|v| indices.iter().map(|&i| v[i]).collect()),
-            rgb: self.rgb.as_ref().map(|v| indices.iter().map(|&i| v[i]).collect()),
-            scan_id: self
-                .scan_id
-                .as_ref()
-                .map(|v| indices.iter().map(|&i| v[i]).collect()),
+            positions: gather(&self.positions, indices),
+            intensity: self.intensity.as_ref().map(|v| gather(v, indices)),
+            rgb: self.rgb.as_ref().map(|v| gather(v, indices)),
+            scan_id: self.scan_id.as_ref().map(|v| gather(v, indices)),
             extras: self
                 .extras
                 .iter()
                 .map(|a| Attribute {
                     name: a.name.clone(),
-                    values: indices.iter().map(|&i| a.values[i]).collect(),
+                    values: gather(&a.values, indices),
                 })
                 .collect(),
             index: OnceLock::new(),
@@ -192,8 +191,9 @@ impl PointCloud {
     /// A new cloud with the points where `keep[i]` is true.
     pub fn filter_mask(&self, keep: &[bool]) -> PointCloud {
         let idx: Vec<usize> = keep
-            .iter()
+            .par_iter()
             .enumerate()
+            .with_min_len(1 << 14)
             .filter_map(|(i, &k)| k.then_some(i))
             .collect();
         self.select(&idx)

@@ -130,10 +130,14 @@ impl PointGrid {
 }
 
 /// `(key, index)` for every key, sorted by key and, for equal keys, by index (the order
-/// `par_sort_unstable` of the pairs gives), in linear time plus small sorts: one counting pass
-/// distributes the pairs into buckets by the key's high bits (stable, so indices stay ascending within
-/// a bucket), then the buckets — a few dozen pairs each on average — are sorted in parallel. A
-/// comparison sort of 10M pairs was half the CPU time of a 10M-point reconstruction.
+/// `par_sort_unstable` of the pairs gives), in linear time plus small sorts. Keys are cell keys packed
+/// as three 21-bit fields (x high, z low), as [`PointGrid`] and voxel downsampling build them. One
+/// counting pass distributes the pairs into buckets by the high bits of the *compacted* key (each
+/// field minus its minimum, packed with just the bits its range needs — an order-preserving map, so
+/// the buckets are slabs in x, y and z however small the cloud is against the 2^21-cell key space);
+/// it is stable, so indices stay ascending within a bucket; then the buckets — a few dozen pairs each
+/// on average — are sorted in parallel. A comparison sort of 10M pairs was half the CPU time of a
+/// 10M-point reconstruction.
 pub(crate) fn sort_by_key(keys: Vec<u64>) -> Vec<(u64, u32)> {
     let n = keys.len();
     assert!(n <= u32::MAX as usize, "too many points for one grid");
@@ -142,16 +146,36 @@ pub(crate) fn sort_by_key(keys: Vec<u64>) -> Vec<(u64, u32)> {
         t.sort_unstable();
         return t;
     }
+    let field = |k: u64, f: u32| (k >> (BITS * (2 - f))) & MASK;
+    let none = || ([u64::MAX; 3], [0u64; 3]);
     let (lo, hi) = keys
         .par_iter()
-        .fold(|| (u64::MAX, 0u64), |(a, b), &k| (a.min(k), b.max(k)))
-        .reduce(|| (u64::MAX, 0u64), |x, y| (x.0.min(y.0), x.1.max(y.1)));
-    let range_bits = 64 - (hi - lo).leading_zeros();
+        .fold(none, |(mut lo, mut hi), &k| {
+            for f in 0..3 {
+                lo[f] = lo[f].min(field(k, f as u32));
+                hi[f] = hi[f].max(field(k, f as u32));
+            }
+            (lo, hi)
+        })
+        .reduce(none, |mut x, y| {
+            for f in 0..3 {
+                x.0[f] = x.0[f].min(y.0[f]);
+                x.1[f] = x.1[f].max(y.1[f]);
+            }
+            x
+        });
+    let width: Vec<u32> = (0..3).map(|f| 64 - (hi[f] - lo[f]).leading_zeros()).collect();
+    let compact = |k: u64| -> u64 {
+        ((field(k, 0) - lo[0]) << (width[1] + width[2]))
+            | ((field(k, 1) - lo[1]) << width[2])
+            | (field(k, 2) - lo[2])
+    };
+    let range_bits = width[0] + width[1] + width[2];
     // About 64 pairs per bucket, between 2^8 and 2^20 buckets.
     let bucket_bits = (usize::BITS - n.leading_zeros()).saturating_sub(6).clamp(8, 20);
     let shift = range_bits.saturating_sub(bucket_bits);
-    let n_buckets = (((hi - lo) >> shift) + 1) as usize;
-    let bucket = |k: u64| ((k - lo) >> shift) as usize;
+    let n_buckets = (compact((hi[0] << (2 * BITS)) | (hi[1] << BITS) | hi[2]) >> shift) as usize + 1;
+    let bucket = |k: u64| (compact(k) >> shift) as usize;
     // Histograms per chunk in parallel, summed in chunk order.
     let chunk = n.div_ceil(rayon::current_num_threads().max(1) * 4).max(1 << 16);
     let hists: Vec<Vec<u32>> = keys
@@ -350,16 +374,18 @@ pub(crate) fn median_spacing(positions: &[[f64; 3]], sample: usize) -> Option<f6
     if diag <= 1e-9 {
         return None;
     }
-    // Cell so that a cell holds a few dozen points even when the cloud is a thin surface.
+    // Start with a cell of about the spacing of the points spread through the bounding volume (an
+    // upper bound of a surface scan's spacing) divided by 2, and grow it: each try is one pass
+    // over the cloud plus a grid of the few points near the samples.
     let vol: f64 = ext.iter().map(|e| e.max(diag * 1e-3)).product();
-    let mut cell = (vol / n as f64).cbrt().max(diag * 1e-6) * 2.0;
+    let mut cell = (vol / n as f64).cbrt().max(diag * 1e-6) * 0.5;
     let picks: Vec<usize> = if n <= sample {
         (0..n).collect()
     } else {
         let mut rng = crate::rng::Rng::new(0x5ACE);
         (0..sample).map(|_| rng.below(n)).collect()
     };
-    for _ in 0..6 {
+    for _ in 0..9 {
         // Only the points in the 3×3×3 cells around a sampled point can be its nearest within one
         // cell: the grid is built over those (a hash-set pass instead of sorting the whole cloud).
         let Some(near) = near_cells(positions, &picks, lo, hi, cell) else {
@@ -390,9 +416,11 @@ pub(crate) fn median_spacing(positions: &[[f64; 3]], sample: usize) -> Option<f6
                 (b <= grid.cell).then_some(b)
             })
             .collect();
+        // The samples not found have their nearest beyond one cell, farther than every one found:
+        // when more than half are found, the median of all is the `mid`-th smallest found, exactly.
         let mut d: Vec<f64> = found.into_iter().flatten().collect();
-        if d.len() * 2 >= picks.len() {
-            let mid = d.len() / 2;
+        let mid = picks.len() / 2;
+        if d.len() > mid {
             d.select_nth_unstable_by(mid, f64::total_cmp);
             return Some(d[mid]);
         }
