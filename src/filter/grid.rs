@@ -320,7 +320,7 @@ fn near_cells(
     cell: f64,
 ) -> Option<Vec<[f64; 3]>> {
     for k in 0..3 {
-        if !(cell > 0.0) || ((hi[k] - lo[k]) / cell).ceil() as i64 + 4 >= MAX_CELLS {
+        if cell.is_nan() || cell <= 0.0 || ((hi[k] - lo[k]) / cell).ceil() as i64 + 4 >= MAX_CELLS {
             return None;
         }
     }
