@@ -4,7 +4,7 @@
 #
 #   benches/compare_open3d.sh                      # 60k and 1M stage tables, whole process 60k/1M/10M
 #   SIZES="1000000" WHOLE="" REPS=5 benches/compare_open3d.sh
-#   IMPORT=100 benches/compare_open3d.sh          # also: import 100 network wells into one GeoPackage
+#   IMPORT=100 benches/compare_open3d.sh          # also: import 100 sample wells into one GeoPackage
 #
 # Environment: WORK (scratch dir, default /tmp/wellbim-bench), VENV (Open3D venv, default
 # $WORK/venv), REPS (runs per measurement, default 3; medians are reported), SIZES (point counts of the
@@ -81,7 +81,9 @@ done
 # --- whole process -----------------------------------------------------------------------------------
 timev() { # $1 = label, rest = command; appends one JSON line per run to $WORK/whole.jsonl
     local label=$1; shift
-    /usr/bin/time -v "$@" > /dev/null 2> "$WORK/time.txt" || { cat "$WORK/time.txt" >&2; return 1; }
+    local rc=0
+    /usr/bin/time -v "$@" > /dev/null 2> "$WORK/time.txt" || rc=$?
+    if [ "$rc" -ne 0 ]; then grep -v '^\s' "$WORK/time.txt" >&2 || true; label="$label (exit $rc)"; fi
     "$PY" - "$label" "$WORK/time.txt" >> "$WORK/whole.jsonl" <<'EOF'
 import json, re, sys
 t = open(sys.argv[2]).read()
@@ -94,6 +96,7 @@ print(json.dumps({"label": sys.argv[1], "wall_s": secs,
                   "cpu_s": float(f(r"User time \(seconds\): (\S+)")) + float(f(r"System time \(seconds\): (\S+)")),
                   "rss_mb": int(f(r"Maximum resident set size \(kbytes\): (\d+)")) / 1024}))
 EOF
+    return "$rc"
 }
 : > "$WORK/whole.jsonl"
 for n in $WHOLE; do
@@ -108,18 +111,32 @@ for n in $WHOLE; do
         timev "reconstruct --no-cables $n" "$BIN" --json -q reconstruct "$ply" --no-cables
     done
 done
+for n in $WHOLE; do
+    log "accuracy against the truth at $n points (examples/stage_times --truth)"
+    "$STAGES" "$WORK/cross-$n/cross-s1.ply" --reps 1 --truth "$WORK/cross-$n/cross-s1.truth.json" \
+        > "$WORK/accuracy-$n.json"
+done
 if [ "$IMPORT" -gt 0 ]; then
-    net="$WORK/net-$IMPORT"
-    [ -f "$net/network.json" ] || "$BIN" sample --network "$IMPORT" --seed 1 -o "$net" -q
+    # IMPORT wells of every kind (`sample --all`, seeds 1, 2, ...), each placed 50 m east of the last.
+    net="$WORK/wells-$IMPORT"
+    mkdir -p "$net"
+    seed=1
+    while [ "$(ls "$net"/*.ply 2>/dev/null | wc -l)" -lt "$IMPORT" ]; do
+        "$BIN" sample --all --seed "$seed" -o "$net" -q
+        seed=$((seed + 1))
+    done
+    mapfile -t scans < <(ls "$net"/*.ply | head -n "$IMPORT")
+    georef=()
+    for i in "${!scans[@]}"; do georef+=(--origin "$((500000 + 50 * i)),3400000,20" --yaw 0); done
     for _ in $(seq "$REPS"); do
-        rm -f "$WORK/net.gpkg"
+        rm -f "$WORK/wells.gpkg"
         log "wellbim import $IMPORT wells"
-        timev "import $IMPORT" "$BIN" -q import "$net"/*.ply --db "$WORK/net.gpkg" --crs EPSG:4547 \
-            --control-points "$net"
+        timev "import $IMPORT" "$BIN" import "${scans[@]}" --db "$WORK/wells.gpkg" --crs EPSG:4547 \
+            "${georef[@]}" || log "import reported failures (see above)"
     done
 fi
 
 # --- report ------------------------------------------------------------------------------------------
-"$PY" "$ROOT/benches/perf_report.py" --work "$WORK" --sizes "${cmp_files[*]:-}" > "$OUT"
+"$PY" "$ROOT/benches/perf_report.py" --work "$WORK" --sizes "${cmp_files[*]:-}" --whole "$WHOLE" > "$OUT"
 log "wrote $OUT"
 cat "$OUT"

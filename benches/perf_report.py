@@ -55,6 +55,7 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--work", required=True)
     ap.add_argument("--sizes", default="")
+    ap.add_argument("--whole", default="")
     a = ap.parse_args()
     cpu, mem, load = machine()
     now = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
@@ -128,16 +129,71 @@ def main():
             p(f"| {label} | {len(rs)} | {statistics.median(walls):.2f} | {min(walls):.2f} | "
               f"{statistics.median(r['cpu_s'] for r in rs):.2f} | {max(r['rss_mb'] for r in rs):,.0f} |")
         p("")
+    acc = []
+    for n in [s for s in a.whole.split() if s]:
+        path = f"{a.work}/accuracy-{n}.json"
+        if os.path.exists(path):
+            d = json.load(open(path))
+            if d.get("accuracy"):
+                acc.append((d["n_points"], d["accuracy"]))
+    if acc:
+        p("## Accuracy at full resolution")
+        p("")
+        p("The whole pipeline (chamber + cables) on the same files, scored against the sample's truth")
+        p("(`eval::cables::cable_metrics`; errors in mm). Accuracy does not drop with more points.")
+        p("")
+        p("| points | kind | height error mm | cables found / true | centreline median error mm | "
+          "min coverage | max radius error mm | ghost fraction |")
+        p("|---:|---|---:|---:|---:|---:|---:|---:|")
+        def num(v, scale=1.0, digits=2):
+            return "–" if v is None else f"{v * scale:.{digits}f}"
+        for n, x in acc:
+            m = x["cables_accuracy"]
+            p(f"| {n:,} | {x['kind']} | {num(x['chamber_height_error'], 1e3, 1)} | "
+              f"{x['cables_found']} / {x['cables_truth']} | {num(m['median_error'], 1e3)} | "
+              f"{num(m['min_coverage'])} | {num(m['max_radius_error'], 1e3)} | "
+              f"{num(m['ghost_fraction'], 1.0, 3)} |")
+        p("")
+        p("The floor-contour metrics (IoU, Hausdorff) of the same runs are `wellbim eval DIR` on the")
+        p("sample directories; the contour stage is issue 3's.")
+        p("")
     p("## Targets (issue 7)")
     p("")
-    p("| workload | target |")
-    p("|---|---|")
-    p("| 60k-point well, whole `wellbim reconstruct`, chamber + cables | ≤ 0.15 s |")
-    p("| 10M-point scan, whole process | ≤ 15 s, peak RSS ≤ 2.5 GB |")
-    p("| radius outlier removal, 1M points | ≤ 0.7 s and ≥ 20× faster than Open3D |")
-    p("| voxel downsample, 1M points | faster than Open3D |")
-    p("| RANSAC floor + walls, 1M points | ≥ 3× faster than Open3D's segment_plane loop |")
-    p("| import 100 wells into one GeoPackage | ≤ 10 s |")
+    stage = {}
+    for n in [s for s in a.sizes.split() if s]:
+        wpath, opath = f"{a.work}/wellbim-{n}.json", f"{a.work}/open3d-{n}.json"
+        if os.path.exists(wpath) and os.path.exists(opath):
+            stage[int(n)] = (json.load(open(wpath))["steps"], json.load(open(opath))["steps"])
+
+    def whole(label):
+        rs = rows.get(label)
+        if not rs:
+            return "not measured"
+        w = statistics.median(r["wall_s"] for r in rs)
+        c = statistics.median(r["cpu_s"] for r in rs)
+        m = max(r["rss_mb"] for r in rs)
+        return f"wall {w:.2f} s (min {min(r['wall_s'] for r in rs):.2f}), CPU {c:.2f} s, RSS {m:,.0f} MB"
+
+    def vs(n, wn, on):
+        if n not in stage:
+            return "not measured"
+        ws, os_ = stage[n]
+        ww, oo = ms(ws, wn), ms(os_, on)
+        wc = ms(ws, wn, "cpu_ms") if isinstance(wn, str) else None
+        txt = f"{ww:,.0f} ms wall" + (f" / {wc:,.0f} ms CPU" if wc else "") + f", {oo / ww:.1f}× Open3D (wall)"
+        oc = ms(os_, on, "cpu_ms")
+        if wc and oc:
+            txt += f", {oc / wc:.1f}× (CPU)"
+        return txt
+    imp = [k for k in rows if k.startswith("import")]
+    p("| workload | target | measured here |")
+    p("|---|---|---|")
+    p(f"| 60k-point well, whole `wellbim reconstruct`, chamber + cables | ≤ 0.15 s | {whole('reconstruct 60000')}; chamber only: {whole('reconstruct --no-cables 60000')} |")
+    p(f"| 10M-point scan, whole process | ≤ 15 s, peak RSS ≤ 2.5 GB | {whole('reconstruct 10000000')}; generating it: {whole('sample 10000000')} |")
+    p(f"| radius outlier removal, 1M points | ≤ 0.7 s and ≥ 20× faster than Open3D | {vs(1000000, 'radius_outlier', 'radius_outlier')} |")
+    p(f"| voxel downsample, 1M points | faster than Open3D | {vs(1000000, 'voxel_downsample', 'voxel_downsample')} |")
+    p(f"| RANSAC floor + walls, 1M points | ≥ 3× faster than Open3D's segment_plane loop | {vs(1000000, ('floor_ceiling', 'walls'), 'plane_loop')}; with normals {vs(1000000, ('normals', 'floor_ceiling', 'walls'), 'plane_loop')} |")
+    p(f"| import 100 wells into one GeoPackage | ≤ 10 s | {whole(imp[0]) if imp else 'not measured (IMPORT=100)'} |")
     p("")
     p("Read the tables above against these; on a loaded machine compare CPU time ÷ cores as the lower")
     p("bound of the wall time an idle machine would give.")

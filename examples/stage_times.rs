@@ -13,6 +13,10 @@
 //! `voxel_downsample` (on the cleaned cloud), `normals`, `floor_ceiling`, `walls` (sub-stages of
 //! `segment`, i.e. RANSAC floor/ceiling and the wall footprint + vertical RANSAC planes), and
 //! `chamber` (the whole in-memory chamber pipeline from the raw cloud, cables off).
+//!
+//! With `--truth NAME.truth.json` (as `wellbim sample` writes it) it also runs the whole pipeline with
+//! cables once and adds `cables_accuracy` (`wellbim::eval::cables::cable_metrics` against the truth)
+//! and `chamber_height_error` — the accuracy check at 10M points.
 
 use std::path::PathBuf;
 use std::time::Instant;
@@ -75,6 +79,7 @@ fn main() -> anyhow::Result<()> {
     let mut args = std::env::args().skip(1);
     let mut path: Option<PathBuf> = None;
     let (mut reps, mut radius, mut nb, mut leaf, mut dist) = (3usize, None, 3usize, None, None);
+    let mut truth: Option<PathBuf> = None;
     while let Some(a) = args.next() {
         let mut val = || args.next().ok_or_else(|| anyhow::anyhow!("{a} needs a value"));
         match a.as_str() {
@@ -83,6 +88,7 @@ fn main() -> anyhow::Result<()> {
             "--nb" => nb = val()?.parse()?,
             "--voxel" => leaf = Some(val()?.parse::<f64>()?),
             "--dist" => dist = Some(val()?.parse::<f64>()?),
+            "--truth" => truth = Some(PathBuf::from(val()?)),
             _ if a.starts_with("--") => anyhow::bail!("unknown option {a}"),
             _ => path = Some(PathBuf::from(a)),
         }
@@ -186,8 +192,38 @@ fn main() -> anyhow::Result<()> {
     }
     put("chamber", summarize(runs, cloud.len(), n_out));
 
+    let mut accuracy = serde_json::Value::Null;
+    if let Some(t) = &truth {
+        let truth: wellbim::sample::Truth = serde_json::from_slice(&std::fs::read(t)?)?;
+        let source = Source {
+            path: path.display().to_string(),
+            points: cloud.len(),
+            sha256: String::new(),
+        };
+        let (r, tm) = timed(|| {
+            reconstruct(
+                &cloud,
+                source,
+                &ReconstructOptions::default(),
+                &wellbim::Progress::hidden(),
+            )
+        });
+        let r = r?;
+        let m = wellbim::eval::cables::cable_metrics(&r.cables, &truth.cables);
+        accuracy = serde_json::json!({
+            "whole_pipeline_ms": tm.0,
+            "whole_pipeline_cpu_ms": tm.1,
+            "cables_found": r.cables.len(),
+            "cables_truth": truth.cables.len(),
+            "cables_accuracy": m,
+            "chamber_height_error": r.chamber.height - truth.height,
+            "kind": r.chamber.kind,
+        });
+    }
+
     let seg_d = seg_opts.ransac.threshold;
     let doc = serde_json::json!({
+        "accuracy": accuracy,
         "tool": "wellbim",
         "input": path.display().to_string(),
         "n_points": cloud.len(),
