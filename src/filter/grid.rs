@@ -8,6 +8,7 @@
 //! walls are exactly that).
 
 use rayon::prelude::*;
+use std::borrow::Cow;
 
 const BITS: u32 = 21;
 const MAX_CELLS: i64 = 1 << BITS;
@@ -312,13 +313,13 @@ type KeySet = std::collections::HashSet<u64, std::hash::BuildHasherDefault<KeyHa
 
 /// The positions lying in the 3×3×3 blocks of cells (edge `cell`, anchored at `lo`) around the
 /// points `picks`; `None` when the extent needs more than 2^21 cells along an axis.
-fn near_cells(
-    positions: &[[f64; 3]],
+fn near_cells<'a>(
+    positions: &'a [[f64; 3]],
     picks: &[usize],
     lo: [f64; 3],
     hi: [f64; 3],
     cell: f64,
-) -> Option<Vec<[f64; 3]>> {
+) -> Option<Cow<'a, [[f64; 3]]>> {
     for k in 0..3 {
         if cell.is_nan() || cell <= 0.0 || ((hi[k] - lo[k]) / cell).ceil() as i64 + 4 >= MAX_CELLS {
             return None;
@@ -331,6 +332,10 @@ fn near_cells(
         [c(0), c(1), c(2)]
     };
     let pack = |c: [u64; 3]| (c[0] << (2 * BITS)) | (c[1] << BITS) | c[2];
+    if picks.len() * 27 >= positions.len() / 2 {
+        // A small cloud: the blocks would hold most of it anyway.
+        return Some(Cow::Borrowed(positions));
+    }
     let mut set = KeySet::default();
     for &i in picks {
         let c = coords(&positions[i]);
@@ -343,16 +348,16 @@ fn near_cells(
         }
     }
     if set.len() as f64 > 0.5 * positions.len() as f64 {
-        return Some(positions.to_vec());
+        return Some(Cow::Borrowed(positions));
     }
-    Some(
+    Some(Cow::Owned(
         positions
             .par_iter()
             .with_min_len(4096)
             .filter(|p| set.contains(&pack(coords(p))))
             .copied()
             .collect(),
-    )
+    ))
 }
 
 /// Median distance to the nearest non-coincident other point over a seeded sample (grid search).
