@@ -8,6 +8,7 @@
 //! walls are exactly that).
 
 use rayon::prelude::*;
+use std::borrow::Cow;
 
 const BITS: u32 = 21;
 const MAX_CELLS: i64 = 1 << BITS;
@@ -53,12 +54,7 @@ impl PointGrid {
             let c = |k: usize| (((p[k] - origin[k]) * inv).floor() as i64).clamp(0, MAX_CELLS - 1) as u64;
             (c(0) << (2 * BITS)) | (c(1) << BITS) | c(2)
         };
-        let mut tagged: Vec<(u64, u32)> = positions
-            .par_iter()
-            .enumerate()
-            .map(|(i, p)| (key_of(p), i as u32))
-            .collect();
-        tagged.par_sort_unstable();
+        let tagged = sort_by_key(positions.par_iter().map(key_of).collect());
         let mut keys = Vec::new();
         let mut starts = Vec::new();
         for (j, t) in tagged.iter().enumerate() {
@@ -134,6 +130,92 @@ impl PointGrid {
     }
 }
 
+/// `(key, index)` for every key, sorted by key and, for equal keys, by index (the order
+/// `par_sort_unstable` of the pairs gives), in linear time plus small sorts. Keys are cell keys packed
+/// as three 21-bit fields (x high, z low), as [`PointGrid`] and voxel downsampling build them. One
+/// counting pass distributes the pairs into buckets by the high bits of the *compacted* key (each
+/// field minus its minimum, packed with just the bits its range needs — an order-preserving map, so
+/// the buckets are slabs in x, y and z however small the cloud is against the 2^21-cell key space);
+/// it is stable, so indices stay ascending within a bucket; then the buckets — a few dozen pairs each
+/// on average — are sorted in parallel. A comparison sort of 10M pairs was half the CPU time of a
+/// 10M-point reconstruction.
+pub(crate) fn sort_by_key(keys: Vec<u64>) -> Vec<(u64, u32)> {
+    let n = keys.len();
+    assert!(n <= u32::MAX as usize, "too many points for one grid");
+    if n < 1 << 14 {
+        let mut t: Vec<(u64, u32)> = keys.into_iter().enumerate().map(|(i, k)| (k, i as u32)).collect();
+        t.sort_unstable();
+        return t;
+    }
+    let field = |k: u64, f: u32| (k >> (BITS * (2 - f))) & MASK;
+    let none = || ([u64::MAX; 3], [0u64; 3]);
+    let (lo, hi) = keys
+        .par_iter()
+        .fold(none, |(mut lo, mut hi), &k| {
+            for f in 0..3 {
+                lo[f] = lo[f].min(field(k, f as u32));
+                hi[f] = hi[f].max(field(k, f as u32));
+            }
+            (lo, hi)
+        })
+        .reduce(none, |mut x, y| {
+            for f in 0..3 {
+                x.0[f] = x.0[f].min(y.0[f]);
+                x.1[f] = x.1[f].max(y.1[f]);
+            }
+            x
+        });
+    let width: Vec<u32> = (0..3).map(|f| 64 - (hi[f] - lo[f]).leading_zeros()).collect();
+    let compact = |k: u64| -> u64 {
+        ((field(k, 0) - lo[0]) << (width[1] + width[2]))
+            | ((field(k, 1) - lo[1]) << width[2])
+            | (field(k, 2) - lo[2])
+    };
+    let range_bits = width[0] + width[1] + width[2];
+    // About 64 pairs per bucket, between 2^8 and 2^20 buckets.
+    let bucket_bits = (usize::BITS - n.leading_zeros()).saturating_sub(6).clamp(8, 20);
+    let shift = range_bits.saturating_sub(bucket_bits);
+    let n_buckets = (compact((hi[0] << (2 * BITS)) | (hi[1] << BITS) | hi[2]) >> shift) as usize + 1;
+    let bucket = |k: u64| (compact(k) >> shift) as usize;
+    // Histograms per chunk in parallel, summed in chunk order.
+    let chunk = n.div_ceil(rayon::current_num_threads().max(1) * 4).max(1 << 16);
+    let hists: Vec<Vec<u32>> = keys
+        .par_chunks(chunk)
+        .map(|c| {
+            let mut h = vec![0u32; n_buckets];
+            for &k in c {
+                h[bucket(k)] += 1;
+            }
+            h
+        })
+        .collect();
+    let mut start = vec![0u32; n_buckets + 1];
+    for h in &hists {
+        for (b, &c) in h.iter().enumerate() {
+            start[b + 1] += c;
+        }
+    }
+    for b in 0..n_buckets {
+        start[b + 1] += start[b];
+    }
+    drop(hists);
+    let mut next = start.clone();
+    let mut out = vec![(0u64, 0u32); n];
+    for (i, &k) in keys.iter().enumerate() {
+        let b = bucket(k);
+        out[next[b] as usize] = (k, i as u32);
+        next[b] += 1;
+    }
+    drop(keys);
+    out.par_chunk_by_mut(|a, b| bucket(a.0) == bucket(b.0))
+        .for_each(|c| {
+            if c.len() > 1 {
+                c.sort_unstable();
+            }
+        });
+    out
+}
+
 fn d2(a: &[f64; 3], b: &[f64; 3]) -> f64 {
     let (x, y, z) = (a[0] - b[0], a[1] - b[1], a[2] - b[2]);
     x * x + y * y + z * z
@@ -144,19 +226,19 @@ fn d2(a: &[f64; 3], b: &[f64; 3]) -> f64 {
 pub(crate) fn has_k_neighbours(positions: &[[f64; 3]], radius: f64, k: usize) -> Option<Vec<bool>> {
     let grid = PointGrid::new(positions, radius / 3f64.sqrt())?;
     let r2 = radius * radius;
-    let mut keep_sorted = vec![false; grid.pos.len()];
+    // Cells with more than k points keep all of them (the common case on dense surfaces): only the
+    // other cells produce a result, so the fast path allocates nothing.
+    let mut keep_sorted = vec![true; grid.pos.len()];
     // Work per cell, in parallel. Columns are looked up ring by ring (own column, the 8 around it,
     // the 16 around those) and only while some point of the cell still lacks neighbours.
     let per_cell: Vec<(usize, Vec<bool>)> = (0..grid.cells())
         .into_par_iter()
         .with_min_len(64)
+        .filter(|&c| grid.cell_points(c).len() <= k)
         .map_init(
             || (Vec::new(), Vec::new()),
             |(ranges, counts): &mut (Vec<std::ops::Range<usize>>, Vec<usize>), c| {
                 let own = grid.cell_points(c);
-                if own.len() > k {
-                    return (own.start, vec![true; own.len()]);
-                }
                 let cc = grid.decode(c);
                 counts.clear();
                 counts.resize(own.len(), 0);
@@ -209,6 +291,75 @@ pub(crate) fn has_k_neighbours(positions: &[[f64; 3]], radius: f64, k: usize) ->
     Some(keep)
 }
 
+/// A hasher for cell keys (already well spread integers): one multiply, no SipHash.
+#[derive(Default)]
+struct KeyHasher(u64);
+
+impl std::hash::Hasher for KeyHasher {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.write_u64(self.0 ^ u64::from(b));
+        }
+    }
+    fn write_u64(&mut self, k: u64) {
+        self.0 = (k ^ (k >> 31)).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+    }
+}
+
+type KeySet = std::collections::HashSet<u64, std::hash::BuildHasherDefault<KeyHasher>>;
+
+/// The positions lying in the 3×3×3 blocks of cells (edge `cell`, anchored at `lo`) around the
+/// points `picks`; `None` when the extent needs more than 2^21 cells along an axis.
+fn near_cells<'a>(
+    positions: &'a [[f64; 3]],
+    picks: &[usize],
+    lo: [f64; 3],
+    hi: [f64; 3],
+    cell: f64,
+) -> Option<Cow<'a, [[f64; 3]]>> {
+    for k in 0..3 {
+        if cell.is_nan() || cell <= 0.0 || ((hi[k] - lo[k]) / cell).ceil() as i64 + 4 >= MAX_CELLS {
+            return None;
+        }
+    }
+    let inv = 1.0 / cell;
+    // +1 so that the block around cell 0 has no negative coordinate.
+    let coords = |p: &[f64; 3]| -> [u64; 3] {
+        let c = |k: usize| (((p[k] - lo[k]) * inv).floor() as i64 + 1).clamp(0, MAX_CELLS - 1) as u64;
+        [c(0), c(1), c(2)]
+    };
+    let pack = |c: [u64; 3]| (c[0] << (2 * BITS)) | (c[1] << BITS) | c[2];
+    if picks.len() * 27 >= positions.len() / 2 {
+        // A small cloud: the blocks would hold most of it anyway.
+        return Some(Cow::Borrowed(positions));
+    }
+    let mut set = KeySet::default();
+    for &i in picks {
+        let c = coords(&positions[i]);
+        for dx in 0..3 {
+            for dy in 0..3 {
+                for dz in 0..3 {
+                    set.insert(pack([c[0] + dx - 1, c[1] + dy - 1, c[2] + dz - 1]));
+                }
+            }
+        }
+    }
+    if set.len() as f64 > 0.5 * positions.len() as f64 {
+        return Some(Cow::Borrowed(positions));
+    }
+    Some(Cow::Owned(
+        positions
+            .par_iter()
+            .with_min_len(4096)
+            .filter(|p| set.contains(&pack(coords(p))))
+            .copied()
+            .collect(),
+    ))
+}
+
 /// Median distance to the nearest non-coincident other point over a seeded sample (grid search).
 pub(crate) fn median_spacing(positions: &[[f64; 3]], sample: usize) -> Option<f64> {
     let n = positions.len();
@@ -228,17 +379,25 @@ pub(crate) fn median_spacing(positions: &[[f64; 3]], sample: usize) -> Option<f6
     if diag <= 1e-9 {
         return None;
     }
-    // Cell so that a cell holds a few dozen points even when the cloud is a thin surface.
+    // Start with a cell of about the spacing of the points spread through the bounding volume (an
+    // upper bound of a surface scan's spacing) divided by 2, and grow it: each try is one pass
+    // over the cloud plus a grid of the few points near the samples.
     let vol: f64 = ext.iter().map(|e| e.max(diag * 1e-3)).product();
-    let mut cell = (vol / n as f64).cbrt().max(diag * 1e-6) * 2.0;
+    let mut cell = (vol / n as f64).cbrt().max(diag * 1e-6) * 0.5;
     let picks: Vec<usize> = if n <= sample {
         (0..n).collect()
     } else {
         let mut rng = crate::rng::Rng::new(0x5ACE);
         (0..sample).map(|_| rng.below(n)).collect()
     };
-    for _ in 0..6 {
-        let Some(grid) = PointGrid::new(positions, cell) else {
+    for _ in 0..9 {
+        // Only the points in the 3×3×3 cells around a sampled point can be its nearest within one
+        // cell: the grid is built over those (a hash-set pass instead of sorting the whole cloud).
+        let Some(near) = near_cells(positions, &picks, lo, hi, cell) else {
+            cell *= 4.0;
+            continue;
+        };
+        let Some(grid) = PointGrid::new(&near, cell) else {
             cell *= 4.0;
             continue;
         };
@@ -262,9 +421,11 @@ pub(crate) fn median_spacing(positions: &[[f64; 3]], sample: usize) -> Option<f6
                 (b <= grid.cell).then_some(b)
             })
             .collect();
+        // The samples not found have their nearest beyond one cell, farther than every one found:
+        // when more than half are found, the median of all is the `mid`-th smallest found, exactly.
         let mut d: Vec<f64> = found.into_iter().flatten().collect();
-        if d.len() * 2 >= picks.len() {
-            let mid = d.len() / 2;
+        let mid = picks.len() / 2;
+        if d.len() > mid {
             d.select_nth_unstable_by(mid, f64::total_cmp);
             return Some(d[mid]);
         }
@@ -280,6 +441,28 @@ pub(crate) fn median_spacing(positions: &[[f64; 3]], sample: usize) -> Option<f6
 mod tests {
     use super::*;
     use crate::rng::Rng;
+
+    #[test]
+    fn bucket_sort_matches_a_comparison_sort() {
+        let mut r = Rng::new(9);
+        for n in [0usize, 1, 100, 20_000, 150_000] {
+            // Clustered keys with many duplicates, like cell keys of a surface scan.
+            let keys: Vec<u64> = (0..n)
+                .map(|_| {
+                    let base = (r.below(50) as u64) << 42;
+                    base | ((r.below(300) as u64) << 21) | r.below(40) as u64
+                })
+                .collect();
+            let mut want: Vec<(u64, u32)> = keys.iter().enumerate().map(|(i, &k)| (k, i as u32)).collect();
+            want.sort_unstable();
+            assert_eq!(sort_by_key(keys), want, "n = {n}");
+        }
+        let same = vec![7u64; 40_000];
+        assert!(sort_by_key(same)
+            .iter()
+            .enumerate()
+            .all(|(i, t)| t.1 as usize == i));
+    }
 
     #[test]
     fn neighbour_counts_match_brute_force() {
