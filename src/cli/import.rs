@@ -55,6 +55,8 @@ pub struct ImportArgs {
     /// Survey date YYYY-MM-DD (default: the scan file's modification date).
     #[arg(long)]
     pub surveyed: Option<String>,
+    #[arg(long, value_name = "N", help = super::output::MAX_POINTS_HELP)]
+    pub max_points: Option<u64>,
     /// Longest duct between two linked ports (m).
     #[arg(long, default_value_t = LinkOptions::default().max_distance)]
     pub max_link_distance: f64,
@@ -143,39 +145,32 @@ fn scan_sha256(p: &Path) -> wellbim::Result<String> {
 }
 
 fn read_reconstruction(p: &Path) -> wellbim::Result<Reconstruction> {
-    let text = std::fs::read_to_string(p).map_err(|e| wellbim::Error::io(p, e))?;
-    let r: Reconstruction = serde_json::from_str(&text).map_err(|e| {
-        wellbim::Error::format(
-            Some(p.to_path_buf()),
-            wellbim::Position::Line(e.line() as u64),
-            format!("not a wellbim reconstruction JSON: {e}"),
-        )
-    })?;
-    if r.schema != wellbim::pipeline::types::RECONSTRUCTION_SCHEMA {
-        return Err(wellbim::Error::format(
-            Some(p.to_path_buf()),
-            wellbim::Position::None,
-            format!(
-                "reconstruction schema `{}` is not `{}`",
-                r.schema,
-                wellbim::pipeline::types::RECONSTRUCTION_SCHEMA
-            ),
-        ));
-    }
-    Ok(r)
+    wellbim::io::read_reconstruction(p)
 }
 
 /// The reconstruction of one scan: read a stored one, or run the pipeline on the scan.
-fn reconstruct(p: &Path, progress: &wellbim::Progress) -> wellbim::Result<Reconstruction> {
+fn reconstruct(
+    p: &Path,
+    max_points: Option<u64>,
+    progress: &wellbim::Progress,
+) -> wellbim::Result<Reconstruction> {
     if is_json(p) {
         return read_reconstruction(p);
     }
-    reconstruct_scan(p, progress)
+    reconstruct_scan(p, max_points, progress)
 }
 
 /// Runs the reconstruction pipeline on a raw scan.
-fn reconstruct_scan(p: &Path, progress: &wellbim::Progress) -> wellbim::Result<Reconstruction> {
-    wellbim::pipeline::reconstruct_file(p, &wellbim::pipeline::ReconstructOptions::default(), progress)
+fn reconstruct_scan(
+    p: &Path,
+    max_points: Option<u64>,
+    progress: &wellbim::Progress,
+) -> wellbim::Result<Reconstruction> {
+    let opts = wellbim::pipeline::ReconstructOptions {
+        max_points,
+        ..Default::default()
+    };
+    wellbim::pipeline::reconstruct_file(p, &opts, progress)
 }
 
 pub fn run(args: ImportArgs, out: &Output) -> Result<()> {
@@ -354,13 +349,14 @@ pub fn run(args: ImportArgs, out: &Output) -> Result<()> {
     }
     // 4. Reconstruct in parallel; this thread is the only writer.
     let progress = out.progress();
+    let max_points = super::output::max_points(args.max_points, wellbim::io::PIPELINE_BYTES_PER_POINT);
     let (tx, rx) = std::sync::mpsc::channel::<(usize, wellbim::Result<Reconstruction>)>();
     std::thread::scope(|s| -> Result<()> {
         let todo_ref = &todo;
         let progress_ref = &progress;
         s.spawn(move || {
             todo_ref.par_iter().enumerate().for_each_with(tx, |tx, (k, j)| {
-                let r = reconstruct(&j.scan, progress_ref);
+                let r = reconstruct(&j.scan, max_points, progress_ref);
                 let _ = tx.send((k, r));
             });
         });

@@ -17,8 +17,7 @@ pub struct Args {
     /// Force the format instead of detecting it: ply, e57, las, laz, pts, xyz (txt, csv).
     #[arg(long, value_parser = parse_format)]
     pub format: Option<Format>,
-    /// Refuse files with more points than this.
-    #[arg(long)]
+    #[arg(long, value_name = "N", help = super::output::MAX_POINTS_HELP)]
     pub max_points: Option<u64>,
 }
 
@@ -30,7 +29,7 @@ pub fn run(args: Args, out: &Output) -> anyhow::Result<()> {
     let opts = ReadOptions {
         format: args.format,
         keep_extras: true,
-        max_points: args.max_points,
+        max_points: super::output::max_points(args.max_points, wellbim::io::READ_BYTES_PER_POINT),
     };
     let info = {
         let progress = out.progress();

@@ -82,3 +82,18 @@ impl Output {
 #[derive(Debug, thiserror::Error)]
 #[error("{0}")]
 pub struct UsageError(pub String);
+
+/// The `--max-points` of a command that reads scans: the given value (0 = no limit), else the
+/// points that fit in the available memory at `bytes_per_point` (no limit when that is unknown).
+pub fn max_points(arg: Option<u64>, bytes_per_point: u64) -> Option<u64> {
+    match arg {
+        Some(0) => None,
+        Some(n) => Some(n),
+        None => wellbim::io::default_max_points(bytes_per_point),
+    }
+}
+
+/// The help text of `--max-points`.
+pub const MAX_POINTS_HELP: &str =
+    "Refuse scans with more points than this, before reading them (exit code 2). \
+Default: what fits in the available memory; 0: no limit";

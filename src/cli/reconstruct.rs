@@ -15,7 +15,8 @@ use wellbim::pipeline::{reconstruct_file_detailed, ReconstructOptions, Reconstru
     wellbim reconstruct samples/tee-s1.ply\n  \
     wellbim reconstruct scan.e57 -o scan.reconstruction.json --svg scan.plan.svg\n  \
     wellbim --json reconstruct scan.las > scan.json\n  \
-    wellbim reconstruct scan.ply --no-cables")]
+    wellbim reconstruct scan.ply --no-cables\n  \
+    wellbim reconstruct huge.laz --max-points 50000000")]
 pub struct Args {
     /// The scan (PLY, E57, LAS, LAZ, PTS, XYZ/TXT/CSV), z up, metres.
     pub scan: PathBuf,
@@ -28,11 +29,14 @@ pub struct Args {
     /// Chamber only: skip the cable stage.
     #[arg(long)]
     pub no_cables: bool,
+    #[arg(long, value_name = "N", help = super::output::MAX_POINTS_HELP)]
+    pub max_points: Option<u64>,
 }
 
 pub fn run(args: Args, out: &Output) -> anyhow::Result<()> {
     let opts = ReconstructOptions {
         run_cables: !args.no_cables,
+        max_points: super::output::max_points(args.max_points, wellbim::io::PIPELINE_BYTES_PER_POINT),
         ..Default::default()
     };
     let d = reconstruct_file_detailed(&args.scan, &opts, &out.progress())?;
@@ -52,7 +56,7 @@ pub fn run(args: Args, out: &Output) -> anyhow::Result<()> {
             .positions
             .iter()
             .zip(&d.segmentation.down_labels)
-            .map(|(p, &c)| ([p[0], p[1]], c))
+            .map(|(p, &c)| ([p[0] + d.origin[0], p[1] + d.origin[1]], c))
             .collect();
         let svg = plan_svg(rec, &pts, &SvgOptions::default());
         write_atomic(path, |w| {

@@ -190,6 +190,42 @@ impl PointCloud {
     }
 
     /// A new cloud with the points where `keep[i]` is true.
+    /// A local origin for this cloud: the centre of its bounds rounded to whole metres, `[0, 0, 0]`
+    /// for an empty cloud. Subtracting it is exact to well below a micrometre, and a cloud moved by
+    /// whole metres (map coordinates: eastings of 500 000 m, northings of 4 400 000 m) gets the
+    /// same local coordinates, so stages that square coordinates (covariances, circle fits,
+    /// Delaunay predicates) give the same result on [`Self::translated`] by `-origin` wherever the
+    /// input lies.
+    pub fn local_origin(&self) -> [f64; 3] {
+        match self.bounds() {
+            Some(b) if b.center().iter().all(|v| v.is_finite()) => {
+                let c = b.center();
+                [c[0].round(), c[1].round(), c[2].round()]
+            }
+            _ => [0.0; 3],
+        }
+    }
+
+    /// A copy with every position moved by `by` (all attributes kept).
+    pub fn translated(&self, by: [f64; 3]) -> PointCloud {
+        let mut c = self.clone();
+        c.translate(by);
+        c
+    }
+
+    /// Moves every position by `by` in place (and drops the k-d tree, which no longer matches).
+    pub fn translate(&mut self, by: [f64; 3]) {
+        if by == [0.0; 3] {
+            return;
+        }
+        for p in &mut self.positions {
+            p[0] += by[0];
+            p[1] += by[1];
+            p[2] += by[2];
+        }
+        self.index = OnceLock::new();
+    }
+
     pub fn filter_mask(&self, keep: &[bool]) -> PointCloud {
         let idx: Vec<usize> = keep
             .iter()

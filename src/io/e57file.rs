@@ -23,12 +23,51 @@ fn to_pose(t: &e57::Transform) -> Pose {
     }
 }
 
+/// Checks the file header's section offsets and lengths against the file before the `e57` crate
+/// seeks to them and allocates the XML section as claimed.
+fn precheck(path: &Path, file: &mut std::fs::File, file_len: u64) -> Result<()> {
+    use std::io::{Read, Seek, SeekFrom};
+    let mut h = [0u8; 48];
+    if file.read_exact(&mut h).is_err() {
+        return Err(fmt_err(
+            path,
+            Position::Byte(0),
+            format!("truncated E57 file header: {file_len} bytes, the header alone has 48"),
+        ));
+    }
+    file.seek(SeekFrom::Start(0)).map_err(|e| Error::io(path, e))?;
+    if &h[..8] != b"ASTM-E57" {
+        return Err(fmt_err(
+            path,
+            Position::Byte(0),
+            "wrong magic: an E57 file must start with `ASTM-E57`",
+        ));
+    }
+    let u = |o: usize| {
+        let mut b = [0u8; 8];
+        b.copy_from_slice(&h[o..o + 8]);
+        u64::from_le_bytes(b)
+    };
+    let (xml_offset, xml_len) = (u(24), u(32));
+    if xml_offset >= file_len || xml_len > file_len {
+        return Err(fmt_err(
+            path,
+            Position::Byte(24),
+            format!(
+                "the header puts {xml_len} bytes of XML at byte {xml_offset}, beyond the {file_len}-byte file (truncated or corrupt)"
+            ),
+        ));
+    }
+    Ok(())
+}
+
 pub(super) fn read(
     path: &Path,
     opts: &ReadOptions,
     meta: &mut Map<String, Value>,
 ) -> Result<(PointCloud, Vec<ScanInfo>)> {
-    let (file, file_len) = open_input(path)?;
+    let (mut file, file_len) = open_input(path)?;
+    precheck(path, &mut file, file_len)?;
     let mut reader = E57Reader::new(BufReader::with_capacity(1 << 20, file)).map_err(|e| {
         let msg = e.to_string();
         if msg.contains("signature") || msg.contains("Signature") {
@@ -65,6 +104,7 @@ pub(super) fn read(
         ));
     }
     let claimed: u64 = pcs.iter().map(|p| p.records).sum();
+    check_max(path, claimed, opts, Position::None)?;
     meta.insert("scans".into(), json!(pcs.len()));
     meta.insert("header_points".into(), json!(claimed));
     // Even scaled-integer coordinates need a few bytes per point.

@@ -117,6 +117,222 @@ fn las_err(path: &Path, pos: Position, what: &str, e: las::Error) -> Error {
     }
 }
 
+/// The point count of a raw header: the legacy field unless it is 0 (LAS 1.4, R15 §2.4).
+fn raw_point_count(raw: &las::raw::Header) -> u64 {
+    match (raw.number_of_point_records, &raw.large_file) {
+        (0, Some(l)) => l.number_of_point_records,
+        (n, _) => n as u64,
+    }
+}
+
+/// Checks what the `las` crate would trust before it allocates or does arithmetic on it: the point
+/// count (against `max_points` and overflow), and the one EVLR it reads, whose 64-bit length it
+/// would allocate as claimed.
+fn precheck(
+    path: &Path,
+    raw: &las::raw::Header,
+    file: &mut std::fs::File,
+    file_len: u64,
+    opts: &ReadOptions,
+) -> Result<()> {
+    use std::io::Read as _;
+    let n = raw_point_count(raw);
+    check_max(path, n, opts, Position::Byte(107))?;
+    let record_len = raw.point_data_record_length as u64;
+    if n.checked_mul(record_len)
+        .and_then(|b| b.checked_add(raw.offset_to_point_data as u64))
+        .is_none()
+    {
+        return Err(fmt_err(
+            path,
+            Position::Byte(107),
+            format!("the header claims {n} points of {record_len} bytes: more than any file can hold"),
+        ));
+    }
+    let compressed = raw.point_data_record_format & 0xC0 != 0;
+    let data_start = raw.offset_to_point_data as u64;
+    let need = data_start.saturating_add(n.saturating_mul(record_len));
+    if !compressed && need > file_len {
+        return Err(fmt_err(
+            path,
+            Position::Byte(data_start),
+            format!(
+                "truncated file or header lying about the count: {n} points of {record_len} bytes from byte {data_start} need {need} bytes, the file has {file_len}"
+            ),
+        ));
+    }
+    if compressed {
+        check_chunk_table(path, raw, file, file_len)?;
+        file.seek(SeekFrom::Start(0)).map_err(|e| Error::io(path, e))?;
+        // The header with its VLRs, without creating the decoder.
+        let h = las::Header::new(BufReader::new(&mut *file))
+            .map_err(|e| las_err(path, Position::Byte(0), "cannot read the LAS header and VLRs", e))?;
+        let vlr = h.laz_vlr().map_err(|e| {
+            las_err(
+                path,
+                Position::Byte(0),
+                "compressed point format without a usable LASzip VLR",
+                e,
+            )
+        })?;
+        if vlr.items().is_empty() {
+            return Err(fmt_err(
+                path,
+                Position::Byte(0),
+                "the LASzip VLR describes no point items",
+            ));
+        }
+        check_layered_chunks(path, raw, vlr.items(), n, file, file_len)?;
+    }
+    if let Some(e) = &raw.evlr {
+        let start = e.start_of_first_evlr;
+        const EVLR_HEADER: u64 = 60;
+        if start.checked_add(EVLR_HEADER).is_none_or(|end| end > file_len) {
+            return Err(fmt_err(
+                path,
+                Position::Byte(235),
+                format!(
+                    "the header puts the first extended VLR at byte {start}, past the end of the {file_len}-byte file"
+                ),
+            ));
+        }
+        let mut h = [0u8; EVLR_HEADER as usize];
+        file.seek(SeekFrom::Start(start))
+            .map_err(|e| Error::io(path, e))?;
+        file.read_exact(&mut h).map_err(|e| Error::io(path, e))?;
+        let mut len = [0u8; 8];
+        len.copy_from_slice(&h[20..28]);
+        let len = u64::from_le_bytes(len);
+        let have = file_len - start - EVLR_HEADER;
+        if len > have {
+            return Err(fmt_err(
+                path,
+                Position::Byte(start + 20),
+                format!("extended VLR claims {len} bytes of data, only {have} follow"),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// LASzip 1.4 ("layered") chunks start with the chunk's first point raw, its point count and one
+/// 32-bit byte count per layer; the decoder allocates each layer as claimed before reading it. So
+/// every chunk's layers must fit in the file: walked chunk by chunk (a chunk's layers end where
+/// the next chunk starts), at most as many chunks as the header's points need.
+fn check_layered_chunks(
+    path: &Path,
+    raw: &las::raw::Header,
+    items: &[laz::LazItem],
+    points: u64,
+    file: &mut std::fs::File,
+    file_len: u64,
+) -> Result<()> {
+    use laz::LazItemType as T;
+    use std::io::Read as _;
+    if !items.iter().all(|i| matches!(i.version(), 3 | 4)) {
+        return Ok(()); // point-wise (LAS ≤ 1.3) compression: no per-layer sizes
+    }
+    let raw_point: u64 = items.iter().map(|i| i.size() as u64).sum();
+    let mut layers = 0u64;
+    for i in items {
+        layers += match i.item_type() {
+            T::Point14 => 9,
+            T::RGB14 | T::WavePacket14 => 1,
+            T::RGBNIR14 => 2,
+            T::Byte14(n) => n as u64,
+            _ => return Ok(()), // the decoder refuses these itself
+        };
+    }
+    let mut r = BufReader::with_capacity(1 << 16, &mut *file);
+    let mut pos = raw.offset_to_point_data as u64 + 8;
+    let mut left = points;
+    let mut sizes = vec![0u8; 4 * layers as usize];
+    while left > 0 && pos < file_len {
+        let start = pos;
+        let count_at = pos + raw_point;
+        let mut b4 = [0u8; 4];
+        if r.seek(SeekFrom::Start(count_at)).is_err()
+            || r.read_exact(&mut b4).is_err()
+            || r.read_exact(&mut sizes).is_err()
+        {
+            return Ok(()); // truncated: the decoder reports it
+        }
+        let count = u32::from_le_bytes(b4) as u64;
+        let data: u64 = sizes
+            .chunks_exact(4)
+            .map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]]) as u64)
+            .sum();
+        let data_start = count_at + 4 + 4 * layers;
+        if data > file_len.saturating_sub(data_start) {
+            return Err(fmt_err(
+                path,
+                Position::Byte(count_at + 4),
+                format!(
+                    "the LAZ chunk at byte {start} claims {data} bytes of compressed layers, only {} follow",
+                    file_len.saturating_sub(data_start)
+                ),
+            ));
+        }
+        if count == 0 {
+            return Ok(());
+        }
+        left = left.saturating_sub(count);
+        pos = data_start + data;
+    }
+    Ok(())
+}
+
+/// The LAZ chunk table's entry count, which the `laz` crate reserves memory for as claimed (16
+/// bytes each): every chunk holds at least a few bytes of compressed points between the start of
+/// the point data and the table, so a count the file cannot hold is refused. The table is found
+/// as `laz` finds it: the offset at the start of the point data, else the file's last 8 bytes.
+fn check_chunk_table(
+    path: &Path,
+    raw: &las::raw::Header,
+    file: &mut std::fs::File,
+    file_len: u64,
+) -> Result<()> {
+    use std::io::Read as _;
+    let data_start = raw.offset_to_point_data as u64;
+    let mut read_i64_at = |at: u64| -> Option<i64> {
+        let mut b = [0u8; 8];
+        file.seek(SeekFrom::Start(at)).ok()?;
+        file.read_exact(&mut b).ok()?;
+        Some(i64::from_le_bytes(b))
+    };
+    let Some(mut table) = read_i64_at(data_start) else {
+        return Ok(()); // no room for the offset: the LAZ reader reports the truncation
+    };
+    if table <= data_start as i64 {
+        match file_len.checked_sub(8).and_then(&mut read_i64_at) {
+            Some(t) if t > data_start as i64 => table = t,
+            _ => return Ok(()), // no chunk table: only some compressors can do without
+        }
+    }
+    let table = table as u64;
+    let Some(head) = read_i64_at(table) else {
+        return Err(fmt_err(
+            path,
+            Position::Byte(data_start),
+            format!("the LAZ chunk table offset {table} is beyond the end of the {file_len}-byte file"),
+        ));
+    };
+    let chunks = (head as u64) >> 32;
+    // 4 bytes: the smallest chunk (a point count, or an arithmetic coder's first bytes).
+    let most = (table - data_start) / 4 + 1;
+    if chunks > most {
+        return Err(fmt_err(
+            path,
+            Position::Byte(table + 4),
+            format!(
+                "the LAZ chunk table claims {chunks} chunks, but the {} bytes of compressed points can hold at most {most}",
+                table - data_start
+            ),
+        ));
+    }
+    Ok(())
+}
+
 pub(super) fn read(path: &Path, opts: &ReadOptions, meta: &mut Map<String, Value>) -> Result<PointCloud> {
     let (mut file, file_len) = open_input(path)?;
     let mut sig = [0u8; 4];
@@ -131,6 +347,7 @@ pub(super) fn read(path: &Path, opts: &ReadOptions, meta: &mut Map<String, Value
     file.seek(SeekFrom::Start(0)).map_err(|e| Error::io(path, e))?;
     let raw = las::raw::Header::read_from(BufReader::new(&mut file))
         .map_err(|e| las_err(path, Position::Byte(0), "cannot read the LAS header", e))?;
+    precheck(path, &raw, &mut file, file_len, opts)?;
     file.seek(SeekFrom::Start(0)).map_err(|e| Error::io(path, e))?;
     let reader = las::Reader::new(BufReader::with_capacity(1 << 20, file))
         .map_err(|e| las_err(path, Position::Byte(0), "cannot read the LAS header and VLRs", e))?;

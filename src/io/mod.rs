@@ -15,12 +15,14 @@ mod e57file;
 mod info;
 mod lasfile;
 mod ply;
+mod reconstruction;
 mod text;
 
 pub use e57file::write_e57;
 pub use info::{density, info, Density, Info, DENSITY_SAMPLE};
 pub use lasfile::{write_las, LasWriteOptions};
 pub use ply::write_ply;
+pub use reconstruction::{parse_reconstruction, read_reconstruction, MAX_RECONSTRUCTION_BYTES};
 
 use crate::cloud::PointCloud;
 use crate::error::{Error, Position, Result};
@@ -367,10 +369,59 @@ pub(crate) fn check_max(path: &Path, count: u64, opts: &ReadOptions, pos: Positi
         Some(m) if count > m => Err(fmt_err(
             path,
             pos,
-            format!("more than the allowed {m} points (max_points)"),
+            format!("the file has more points than the allowed {m} (max_points, `--max-points` on the command line)"),
         )),
         _ => Ok(()),
     }
+}
+
+/// Memory available to this process for new allocations, in bytes: `MemAvailable` of
+/// `/proc/meminfo`, lowered to the cgroup's memory limit when one is set. `None` where neither
+/// can be read (non-Linux systems).
+pub fn available_memory() -> Option<u64> {
+    let meminfo = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let avail = meminfo.lines().find_map(|l| {
+        let rest = l.strip_prefix("MemAvailable:")?;
+        let kb: u64 = rest.trim().trim_end_matches("kB").trim().parse().ok()?;
+        Some(kb.saturating_mul(1024))
+    })?;
+    // cgroup v2, then v1: the limit minus what the group already uses.
+    let cgroup = [
+        ("/sys/fs/cgroup/memory.max", "/sys/fs/cgroup/memory.current"),
+        (
+            "/sys/fs/cgroup/memory/memory.limit_in_bytes",
+            "/sys/fs/cgroup/memory/memory.usage_in_bytes",
+        ),
+    ]
+    .iter()
+    .find_map(|(max, cur)| {
+        let m: u64 = std::fs::read_to_string(max).ok()?.trim().parse().ok()?;
+        let c: u64 = std::fs::read_to_string(cur)
+            .ok()
+            .and_then(|s| s.trim().parse().ok())
+            .unwrap_or(0);
+        Some(m.saturating_sub(c))
+    });
+    Some(match cgroup {
+        Some(c) => avail.min(c),
+        None => avail,
+    })
+}
+
+/// Bytes per input point that `wellbim reconstruct`/`import` need at their peak: the cloud
+/// (≈ 35 B), its k-d tree (≈ 28 B), the cleaned copy with its tree, the downsampling map, labels
+/// and the per-stage working sets, rounded up.
+pub const PIPELINE_BYTES_PER_POINT: u64 = 256;
+
+/// Bytes per point that reading a file and `wellbim info` need at their peak (cloud, reserve
+/// slack, the density subsample's tree).
+pub const READ_BYTES_PER_POINT: u64 = 96;
+
+/// The default `--max-points`: the points that fit in the available memory at `bytes_per_point`
+/// ([`available_memory`]), never fewer than one million; `None` when the available memory is
+/// unknown.
+pub fn default_max_points(bytes_per_point: u64) -> Option<u64> {
+    available_memory().map(|b| (b / bytes_per_point.max(1)).max(1_000_000))
 }
 
 /// Fails on a NaN or infinite coordinate, naming the point (0-based) and where it is.

@@ -778,8 +778,13 @@ fn read_ascii(
         }
     }
     let vertex = &h.elements[vi];
-    // At least "0 0 0\n" per vertex.
-    let mut sink = Sink::new(plan, reservation(vertex.count, file_len.saturating_sub(h.len), 6));
+    // At least one character and a separator per value ("0 0 0\n" for x y z): the reservation,
+    // every extra column's included, never exceeds what the body could hold.
+    let min_line = 2 * vertex.props.len().max(3) as u64;
+    let mut sink = Sink::new(
+        plan,
+        reservation(vertex.count, file_len.saturating_sub(h.len), min_line),
+    );
     for i in 0..vertex.count {
         if !next(&mut line, &mut lineno)? {
             return Err(fmt_err(

@@ -147,7 +147,12 @@ pub(super) fn read_pts(path: &Path, opts: &ReadOptions, meta: &mut Map<String, V
                 cloud
                     .intensity
                     .get_or_insert_with(Vec::new)
-                    .push((((v + 2048.0) / 4095.0).clamp(0.0, 1.0)) as f32);
+                    // PTS intensity is -2048..2047; a NaN (`nan` parses) counts as 0.
+                    .push(if v.is_nan() {
+                        0.0
+                    } else {
+                        ((v + 2048.0) / 4095.0).clamp(0.0, 1.0) as f32
+                    });
             }
             if n >= 6 {
                 let o = n - 3;

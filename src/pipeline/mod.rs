@@ -33,6 +33,9 @@ pub struct ReconstructOptions {
     pub cables: CableOptions,
     /// Run the cables stage after the chamber (on the interior points).
     pub run_cables: bool,
+    /// [`reconstruct_file`]: refuse scans with more points than this, before reading them
+    /// (`io::ReadOptions::max_points`). `None`: no limit.
+    pub max_points: Option<u64>,
 }
 
 impl Default for ReconstructOptions {
@@ -45,6 +48,7 @@ impl Default for ReconstructOptions {
             contour: ContourOptions::default(),
             cables: CableOptions::default(),
             run_cables: true,
+            max_points: None,
         }
     }
 }
@@ -69,17 +73,60 @@ pub struct Detailed {
     /// Its voxel downsampling.
     pub down: Downsampled,
     pub segmentation: Segmentation,
+    /// The local origin the stages ran in ([`PointCloud::local_origin`]): `cleaned`, `down` and
+    /// `segmentation` are in the input frame minus `origin`; `reconstruction`, [`Self::interior`]
+    /// and [`Self::shell`] are in the input frame. `[0, 0, 0]` for scans near the origin.
+    pub origin: [f64; 3],
 }
 
 impl Detailed {
-    /// The interior points (cables, brackets, ladder, clutter), full resolution, all attributes.
+    /// The interior points (cables, brackets, ladder, clutter), full resolution, all attributes,
+    /// in the input frame.
     pub fn interior(&self) -> PointCloud {
-        self.cleaned.select(&self.segmentation.interior_indices())
+        let mut c = self.cleaned.select(&self.segmentation.interior_indices());
+        c.translate(self.origin);
+        c
     }
 
-    /// The shell points (floor, ceiling, walls, neck).
+    /// The shell points (floor, ceiling, walls, neck), in the input frame.
     pub fn shell(&self) -> PointCloud {
-        self.cleaned.select(&self.segmentation.shell_indices())
+        let mut c = self.cleaned.select(&self.segmentation.shell_indices());
+        c.translate(self.origin);
+        c
+    }
+}
+
+/// Moves a reconstruction made in a local frame back by `o` (the local origin).
+fn shift_reconstruction(r: &mut Reconstruction, o: [f64; 3]) {
+    if o == [0.0; 3] {
+        return;
+    }
+    let c = &mut r.chamber;
+    c.floor_z += o[2];
+    c.ceiling_z += o[2];
+    for p in &mut c.contour {
+        p[0] += o[0];
+        p[1] += o[1];
+    }
+    for s in &mut c.segments {
+        *s = s.shifted([o[0], o[1]]);
+    }
+    if let Some(n) = c.neck.as_mut() {
+        n.center[0] += o[0];
+        n.center[1] += o[1];
+        n.top_z += o[2];
+    }
+    for cable in &mut r.cables {
+        for p in &mut cable.centerline {
+            for k in 0..3 {
+                p[k] += o[k];
+            }
+        }
+        for e in &mut cable.ends {
+            for k in 0..3 {
+                e.point[k] += o[k];
+            }
+        }
     }
 }
 
@@ -109,13 +156,35 @@ pub fn reconstruct_detailed(
     opts: &ReconstructOptions,
     progress: &Progress,
 ) -> Result<Detailed> {
-    let mut stages = Vec::new();
     if cloud.len() < 100 {
         return Err(Error::stage(
             "radius_outlier",
             format!("the scan has {} points; a well needs thousands", cloud.len()),
         ));
     }
+    // Map coordinates (UTM eastings of 500 000 m, northings of 4 400 000 m) lose millimetres in
+    // every stage that squares a coordinate (running covariances, circle fits): all stages run
+    // in a frame centred on the scan, and the result is moved back at the end.
+    let origin = cloud.local_origin();
+    let mut d = if origin == [0.0; 3] {
+        reconstruct_local(cloud, source, opts, progress)?
+    } else {
+        let local = cloud.translated([-origin[0], -origin[1], -origin[2]]);
+        reconstruct_local(&local, source, opts, progress)?
+    };
+    shift_reconstruction(&mut d.reconstruction, origin);
+    d.origin = origin;
+    Ok(d)
+}
+
+/// [`reconstruct_detailed`] on a cloud near the origin.
+fn reconstruct_local(
+    cloud: &PointCloud,
+    source: Source,
+    opts: &ReconstructOptions,
+    progress: &Progress,
+) -> Result<Detailed> {
+    let mut stages = Vec::new();
 
     let bar = progress.stage("outliers", 0);
     let t0 = Instant::now();
@@ -241,6 +310,7 @@ pub fn reconstruct_detailed(
         cleaned,
         down,
         segmentation: seg,
+        origin: [0.0; 3],
     })
 }
 
@@ -261,7 +331,11 @@ pub fn reconstruct_file_detailed(
 ) -> Result<Detailed> {
     let t0 = Instant::now();
     let bar = progress.stage("read", 0);
-    let scan = io::read(path, &io::ReadOptions::default())?;
+    let read_opts = io::ReadOptions {
+        max_points: opts.max_points,
+        ..Default::default()
+    };
+    let scan = io::read(path, &read_opts)?;
     let read_ms = t0.elapsed().as_secs_f64() * 1e3;
     drop(bar);
     let sha256 = sha256_file(path)?;
