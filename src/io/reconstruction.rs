@@ -66,16 +66,6 @@ pub fn parse_reconstruction(bytes: &[u8]) -> Result<Reconstruction> {
                 cable.id
             )));
         }
-        for end in &cable.ends {
-            if end.wall.is_some_and(|w| w >= c.segments.len()) {
-                return Err(bad(format!(
-                    "cable {k} `{}` ends on wall segment {:?}, but the chamber has {} segments",
-                    cable.id,
-                    end.wall,
-                    c.segments.len()
-                )));
-            }
-        }
     }
     Ok(r)
 }

@@ -116,16 +116,15 @@ fn shift_reconstruction(r: &mut Reconstruction, o: [f64; 3]) {
         n.center[1] += o[1];
         n.top_z += o[2];
     }
-    for cable in &mut r.cables {
-        for p in &mut cable.centerline {
-            for k in 0..3 {
-                p[k] += o[k];
-            }
+    let add = |p: &mut [f64; 3]| {
+        for (v, d) in p.iter_mut().zip(o) {
+            *v += d;
         }
+    };
+    for cable in &mut r.cables {
+        cable.centerline.iter_mut().for_each(add);
         for e in &mut cable.ends {
-            for k in 0..3 {
-                e.point[k] += o[k];
-            }
+            add(&mut e.point);
         }
     }
 }
