@@ -103,6 +103,33 @@ fn degenerate_scans_are_refused_with_a_clear_error() {
     two.extend(vec![[1.0, 1.0, 1.0]; 3000]);
     let two = ply(dir, "two_positions.ply", two);
     refused(&two);
+    // Pathological density: 200 000 points inside a 1 mm ball (every point the neighbour of every
+    // other), and floor/ceiling made of 60 such clumps. Both must end with a stage error quickly
+    // (the neighbour searches stop early), not after O(n²) work.
+    let ball = ply(
+        dir,
+        "ball.ply",
+        (0..200_000)
+            .map(|_| [r.gauss(0.0, 5e-4), r.gauss(0.0, 5e-4), r.gauss(0.0, 5e-4)])
+            .collect(),
+    );
+    refused(&ball);
+    let clumps = ply(
+        dir,
+        "clumps.ply",
+        (0..300_000)
+            .map(|i| {
+                let c = i % 60;
+                let z = if i % 2 == 0 { -1.5 } else { 0.6 };
+                [
+                    (c % 10) as f64 * 0.3 + r.gauss(0.0, 5e-4),
+                    (c / 10) as f64 * 0.3 + r.gauss(0.0, 5e-4),
+                    z + r.gauss(0.0, 5e-4),
+                ]
+            })
+            .collect(),
+    );
+    refused(&clumps);
 }
 
 #[test]
