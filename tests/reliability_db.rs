@@ -148,6 +148,12 @@ fn snapshot(db: &Path) -> Snapshot {
         .collect()
 }
 
+fn snapshot_count(db: &Path) -> usize {
+    let c = open_ro(db);
+    c.query_row("SELECT count(*) FROM wells", [], |r| r.get::<_, i64>(0))
+        .unwrap() as usize
+}
+
 fn integrity_ok(db: &Path) {
     let c = open_ro(db);
     let r: String = c.query_row("PRAGMA integrity_check", [], |r| r.get(0)).unwrap();
@@ -196,9 +202,22 @@ fn sigkill_at_random_moments_never_loses_or_corrupts_a_well() {
         }
         std::fs::copy(&base_db, &db).unwrap();
         let mut child = import_cmd(&files, &db, d.path()).spawn().unwrap();
-        // anywhere from process start-up to just past a whole import's duration
-        let delay = Duration::from_secs_f64(rng.range(0.0, 1.1) * full.as_secs_f64());
-        std::thread::sleep(delay);
+        let t = Instant::now();
+        if k % 4 == 0 {
+            // during start-up, checks and the first transaction
+            std::thread::sleep(Duration::from_secs_f64(rng.range(0.0, 0.3) * full.as_secs_f64()));
+        } else {
+            // once a seeded number of wells is stored (whatever the machine's speed), plus a
+            // seeded fraction of a well's write time
+            let target = 7 + rng.below(files.len() - 7);
+            while matches!(child.try_wait(), Ok(None))
+                && std::panic::catch_unwind(|| snapshot_count(&db)).unwrap_or(0) < target
+            {
+                std::thread::sleep(Duration::from_micros(500));
+            }
+            std::thread::sleep(Duration::from_secs_f64(rng.range(0.0, 0.05) * full.as_secs_f64()));
+        }
+        let delay = t.elapsed();
         let finished = matches!(child.try_wait(), Ok(Some(_)));
         kill(&mut child);
         integrity_ok(&db);
@@ -235,7 +254,7 @@ fn sigkill_at_random_moments_never_loses_or_corrupts_a_well() {
     );
     assert!(
         mid_import >= 3,
-        "too few kills landed during the import to test anything"
+        "only {mid_import} kills landed during the import: nothing was tested"
     );
     // resuming the last interrupted import finishes the job, and gives what the clean import gave
     let o = import_cmd(&files, &db, d.path()).output().unwrap();
@@ -277,7 +296,9 @@ fn four_importers_at_once_and_a_reader_that_always_sees_whole_wells() {
     let (snapshots, statuses) = std::thread::scope(|s| {
         let reader = s.spawn(|| {
             let mut seen = 0usize;
-            while !stop.load(std::sync::atomic::Ordering::Relaxed) {
+            // at least one snapshot, then until the importers are done
+            loop {
+                let done = stop.load(std::sync::atomic::Ordering::Relaxed);
                 let mut c = open_ro(&db);
                 // one read transaction = one snapshot
                 let tx = c.transaction().unwrap();
@@ -299,6 +320,9 @@ fn four_importers_at_once_and_a_reader_that_always_sees_whole_wells() {
                 assert_eq!(cables, per.iter().map(|w| w.1).sum::<i64>(), "snapshot {seen}: cables without a well");
                 assert_eq!(ports, per.iter().map(|w| w.2).sum::<i64>(), "snapshot {seen}: ports without a well");
                 seen += 1;
+                if done {
+                    break;
+                }
                 std::thread::sleep(Duration::from_millis(5));
             }
             seen
