@@ -264,9 +264,21 @@ pub fn generate_network(opts: &NetworkOptions) -> Result<Network> {
                 .chain(&n.stubs)
                 .copied()
                 .filter(|&q| {
-                    q != entry
-                        && (!n.edges.contains(&q)
-                            || edge_use.get(&(cur, q)).copied().unwrap_or(0) < SLOTS.len())
+                    if q == entry {
+                        return false;
+                    }
+                    if !n.edges.contains(&q) {
+                        return true;
+                    }
+                    // the street's duct bank, keyed from its lower-numbered end as below
+                    let (dx, dy) = DIRS[q];
+                    let other = at[&(n.cell.0 + dx, n.cell.1 + dy)];
+                    let key = if cur < other {
+                        (cur, q)
+                    } else {
+                        (other, (q + 2) % 4)
+                    };
+                    edge_use.get(&key).copied().unwrap_or(0) < SLOTS.len()
                 })
                 .collect();
             if exits.is_empty() {
@@ -518,4 +530,33 @@ pub fn write_network(
     write_atomic(&p, |f| f.write_all(&json).map_err(io_err(&p)))?;
     files.push(p);
     Ok(files)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Big networks route more runs along one street than its duct bank has slots: those runs
+    /// must turn elsewhere or end, not index past the bank (this panicked at 20+ wells).
+    #[test]
+    fn large_networks_keep_within_the_duct_banks() {
+        for (wells, seed) in [(20, 1), (50, 2), (100, 3)] {
+            let opts = NetworkOptions {
+                wells,
+                seed,
+                sample: SampleOptions {
+                    points: 1500,
+                    ..Default::default()
+                },
+                ..Default::default()
+            };
+            let net = generate_network(&opts).unwrap();
+            assert_eq!(net.wells.len(), wells);
+            assert!(!net.truth.runs.is_empty());
+            // every duct joins two distinct wells
+            for l in &net.truth.links {
+                assert_ne!(l.well_a, l.well_b);
+            }
+        }
+    }
 }

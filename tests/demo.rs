@@ -1,0 +1,79 @@
+//! The demo end to end (`wellbim demo`, library side): sample scans → reconstruction → street
+//! network → GeoPackage → IFC / CityGML / glTF. Every export of the demo network is written, in
+//! every schema version and container, and checked by the independent validators (when
+//! `WELLBIM_VALIDATORS` is set; the test says so when they are skipped).
+
+mod export_support;
+
+use export_support::{out_dir, validate};
+use wellbim::db::{Database, Selection};
+use wellbim::demo::{self, DemoOptions};
+use wellbim::export::citygml::{self, CityGmlOptions, CityGmlVersion};
+use wellbim::export::gltf::{self, GltfOptions};
+use wellbim::export::ifc::{self, ChamberBody, IfcOptions, IfcSchema};
+use wellbim::progress::Progress;
+
+#[test]
+fn demo_network_exports_in_every_format_and_version_validate() {
+    let dir = out_dir("demo");
+    let opts = DemoOptions {
+        out: dir.clone(),
+        ..Default::default()
+    };
+    let report = demo::run(&opts, &Progress::hidden()).expect("demo runs");
+    assert_eq!(report.scans.len(), 4);
+    let net = report.network.as_ref().expect("the demo builds a street network");
+    assert!(
+        net.failed.is_empty(),
+        "wells that failed to import: {:?}",
+        net.failed
+    );
+    assert_eq!(net.imported.len(), net.wells);
+    assert_eq!(net.exports.len(), 3);
+    for (path, r) in &net.exports {
+        assert!(r.is_ok(), "demo export {} failed: {:?}", path.display(), r);
+    }
+
+    let mut files: Vec<std::path::PathBuf> = net.exports.iter().map(|(p, _)| p.clone()).collect();
+    files.push(net.db.clone());
+    // the other schema versions and containers, from the same database
+    let db = Database::open_existing(&net.db).unwrap();
+    let assets = db.load_assets(&Selection::default()).unwrap();
+    assert_eq!(assets.wells.len(), net.wells);
+    for (schema, body, name) in [
+        (IfcSchema::Ifc4, ChamberBody::Extrusion, "city_ifc4.ifc"),
+        (IfcSchema::Ifc4x3Add2, ChamberBody::Tessellated, "city_tess.ifc"),
+    ] {
+        let p = dir.join(name);
+        ifc::write(
+            &p,
+            &assets,
+            &IfcOptions {
+                schema,
+                body,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        files.push(p);
+    }
+    let p = dir.join("city3.gml");
+    citygml::write(
+        &p,
+        &assets,
+        &CityGmlOptions {
+            version: CityGmlVersion::V3,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    files.push(p);
+    let p = dir.join("city.gltf");
+    gltf::write(&p, &assets, &GltfOptions::default()).unwrap();
+    files.push(p);
+
+    for f in &files {
+        assert!(f.exists(), "{} was not written", f.display());
+        validate(f);
+    }
+}
