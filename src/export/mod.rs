@@ -14,7 +14,7 @@ pub mod sample;
 use crate::db::assets::{AssetSet, CableAsset, CableRun, LinkAsset, PortAsset, WellAsset};
 use crate::error::{Error, Result};
 use crate::model::chamber::{chamber_shape, chamber_structure, ChamberOptions, ChamberShape, Structure};
-use crate::model::tube::clean_polyline;
+use crate::model::tube::{clean_polyline, sweepable};
 use crate::model::{Mesh, PolySolid};
 use rayon::prelude::*;
 use serde::Serialize;
@@ -228,7 +228,10 @@ pub fn prepare<'a>(set: &'a AssetSet, chamber: &ChamberOptions) -> Result<Prepar
                 c.radius
             )));
         }
-        let line = clean_polyline(&what, &c.centerline, chamber.tolerance)?;
+        let line = sweepable(
+            &clean_polyline(&what, &c.centerline, chamber.tolerance)?,
+            c.radius,
+        );
         cable_ix.insert(&c.id, cables.len());
         cables.push(PreparedCable {
             asset: c,
