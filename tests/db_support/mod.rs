@@ -354,7 +354,20 @@ pub fn validate(path: &std::path::Path) {
                 path.display()
             );
             assert!(
-                !text.contains("WARN"),
+                text.contains("RESULT: valid"),
+                "GeoPackage not valid: {}:\n{text}",
+                path.display()
+            );
+            // Debian's GDAL 3.6 ogrinfo notes that a GeoPackage 1.4 file "may only be partially
+            // supported" (it predates 1.4); the 1.4-aware validate_gpkg.py of the same run checks
+            // the file. Any other warning fails.
+            let warnings: Vec<&str> = text
+                .lines()
+                .filter(|l| l.contains("Warning") || l.contains("WARN") || l.contains("ERROR"))
+                .filter(|l| !(l.contains("user_version=0x000028A0") && l.contains("partially supported")))
+                .collect();
+            assert!(
+                warnings.is_empty(),
                 "validator warnings on {}:\n{text}",
                 path.display()
             );

@@ -43,7 +43,29 @@ pub fn validate(path: &Path) -> bool {
         "validator failed on {}:\n{text}",
         path.display()
     );
-    // every format's checker ends with "N error(s), M warning(s)"
+    if path.extension().is_some_and(|e| e == "gpkg") {
+        // the GeoPackage checker ends with "RESULT: valid" and prints GDAL's warnings as they come.
+        // The one warning let through: Debian's GDAL 3.6 ogrinfo says a GeoPackage 1.4 file "may
+        // only be partially supported" (it predates 1.4); the 1.4-aware validate_gpkg.py (GDAL
+        // 3.13) in the same run checks the file against 1.4, whose rtree triggers it has.
+        assert!(
+            text.contains("RESULT: valid"),
+            "GeoPackage not valid: {}:\n{text}",
+            path.display()
+        );
+        let warnings: Vec<&str> = text
+            .lines()
+            .filter(|l| l.contains("Warning") || l.contains("WARN") || l.contains("ERROR"))
+            .filter(|l| !(l.contains("user_version=0x000028A0") && l.contains("partially supported")))
+            .collect();
+        assert!(
+            warnings.is_empty(),
+            "validator warnings on {}:\n{text}",
+            path.display()
+        );
+        return true;
+    }
+    // every other format's checker ends with "N error(s), M warning(s)"
     let summaries: Vec<&str> = text.lines().filter(|l| l.contains("error(s)")).collect();
     assert!(
         !summaries.is_empty(),
