@@ -9,6 +9,17 @@ mod index;
 
 pub use index::SpatialIndex;
 
+/// The grid cell index of an offset `d` (metres from the grid's start) for cells of `cell` metres,
+/// with `d` first rounded to a micrometre. Scanners and LAS files store coordinates on a lattice
+/// (0.1 mm, 1 mm), and a grid that starts at the points' minimum (a lattice point) with a cell
+/// that is a multiple of the lattice step has whole rows of points exactly on cell borders. There a
+/// 1e-10 m rounding — the same scan with UTM-sized map coordinates, moved to a local frame — would
+/// send them to the other cell and change the result; after the rounding they are on the border
+/// the same way every time. Away from borders the rounding changes nothing.
+pub fn grid_cell(d: f64, cell: f64) -> f64 {
+    ((d * 1e6).round() / 1e6 / cell).floor()
+}
+
 use rayon::prelude::*;
 use std::sync::OnceLock;
 

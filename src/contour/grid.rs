@@ -3,6 +3,7 @@
 //! per occupied cell) so the triangulation stays small whatever the scan's density.
 
 use super::{ContourInput, ContourOptions, STAGE};
+use crate::cloud::grid_cell;
 use crate::error::{Error, Result};
 use std::collections::HashMap;
 
@@ -125,8 +126,8 @@ fn downsample(
     let nx = ((x1 - x0) / cell).floor() as u64 + 1;
     let ny = ((y1 - y0) / cell).floor() as u64 + 1;
     let key = |p: &[f64; 2]| {
-        let ix = (((p[0] - x0) / cell).floor() as u64).min(nx - 1);
-        let iy = (((p[1] - y0) / cell).floor() as u64).min(ny - 1);
+        let ix = (grid_cell(p[0] - x0, cell) as u64).min(nx - 1);
+        let iy = (grid_cell(p[1] - y0, cell) as u64).min(ny - 1);
         (ix, iy)
     };
     // Per cell: sum x, sum y, count, wall count.

@@ -12,6 +12,8 @@
 //! Distances on the grid are exact Euclidean distance transforms (Felzenszwalb–Huttenlocher, two
 //! 1-D passes of lower envelopes of parabolas), so dilation and erosion are by discs.
 
+use crate::cloud::grid_cell;
+
 /// Parameters of [`footprint`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct FootprintParams {
@@ -54,8 +56,8 @@ pub struct Footprint {
 
 impl Footprint {
     pub fn cell_of(&self, p: [f64; 2]) -> Option<usize> {
-        let ix = ((p[0] - self.origin[0]) / self.cell).floor();
-        let iy = ((p[1] - self.origin[1]) / self.cell).floor();
+        let ix = grid_cell(p[0] - self.origin[0], self.cell);
+        let iy = grid_cell(p[1] - self.origin[1], self.cell);
         if !(ix >= 0.0 && iy >= 0.0 && ix < self.nx as f64 && iy < self.ny as f64) {
             return None;
         }
@@ -265,8 +267,8 @@ pub fn footprint(xy: &[[f64; 2]], p: &FootprintParams) -> Option<Footprint> {
     }
     let mut occ = vec![false; nx * ny];
     for q in xy.iter().filter(|q| q[0].is_finite() && q[1].is_finite()) {
-        let ix = ((q[0] - origin[0]) / cell) as usize;
-        let iy = ((q[1] - origin[1]) / cell) as usize;
+        let ix = grid_cell(q[0] - origin[0], cell) as usize;
+        let iy = grid_cell(q[1] - origin[1], cell) as usize;
         occ[iy * nx + ix] = true;
     }
     // Squared distance (cells²) to the nearest occupied cell: dilation by r is `d_occ <= r²`.
