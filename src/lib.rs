@@ -12,6 +12,7 @@
 pub mod cloud;
 pub mod contour;
 pub mod db;
+pub mod deadline;
 pub mod demo;
 pub mod error;
 pub mod eval;

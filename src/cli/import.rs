@@ -57,6 +57,12 @@ pub struct ImportArgs {
     pub surveyed: Option<String>,
     #[arg(long, value_name = "N", help = super::output::MAX_POINTS_HELP)]
     pub max_points: Option<u64>,
+    #[arg(long, value_name = "SECS", allow_hyphen_values = true, help = super::output::TIME_LIMIT_HELP)]
+    pub time_limit: Option<f64>,
+    /// The chamber's wall thickness in metres, from drawings or a survey (a scan from inside cannot
+    /// measure it), for every well of this import; also replaces the one in a reconstruction JSON.
+    #[arg(long, value_name = "M", allow_hyphen_values = true)]
+    pub wall_thickness: Option<f64>,
     /// Longest duct between two linked ports (m).
     #[arg(long, default_value_t = LinkOptions::default().max_distance)]
     pub max_link_distance: f64,
@@ -148,34 +154,30 @@ fn read_reconstruction(p: &Path) -> wellbim::Result<Reconstruction> {
     wellbim::io::read_reconstruction(p)
 }
 
-/// The reconstruction of one scan: read a stored one, or run the pipeline on the scan.
+/// The reconstruction of one scan: read a stored one (its wall thickness replaced by the one
+/// given), or run the pipeline on the scan.
 fn reconstruct(
     p: &Path,
-    max_points: Option<u64>,
+    opts: &wellbim::pipeline::ReconstructOptions,
     progress: &wellbim::Progress,
 ) -> wellbim::Result<Reconstruction> {
     if is_json(p) {
-        return read_reconstruction(p);
+        let mut r = read_reconstruction(p)?;
+        if opts.wall_thickness.is_some() {
+            r.chamber.wall_thickness = opts.wall_thickness;
+        }
+        return Ok(r);
     }
-    reconstruct_scan(p, max_points, progress)
-}
-
-/// Runs the reconstruction pipeline on a raw scan.
-fn reconstruct_scan(
-    p: &Path,
-    max_points: Option<u64>,
-    progress: &wellbim::Progress,
-) -> wellbim::Result<Reconstruction> {
-    let opts = wellbim::pipeline::ReconstructOptions {
-        max_points,
-        ..Default::default()
-    };
-    wellbim::pipeline::reconstruct_file(p, &opts, progress)
+    wellbim::pipeline::reconstruct_file(p, opts, progress)
 }
 
 pub fn run(args: ImportArgs, out: &Output) -> Result<()> {
     // 1. Everything that can be checked without the database, so bad input leaves it untouched.
     let crs = Crs::parse(&args.crs)?;
+    let time_limit = super::output::time_limit(args.time_limit)?;
+    if let Some(t) = args.wall_thickness {
+        wellbim::pipeline::check_wall_thickness(t)?;
+    }
     let n = args.scans.len();
     if args.id.is_some() && n != 1 {
         return Err(UsageError(format!("--id works with a single scan, {n} scans given")).into());
@@ -331,7 +333,8 @@ pub fn run(args: ImportArgs, out: &Output) -> Result<()> {
     };
     let mut todo = Vec::new();
     for j in jobs {
-        let fp = Database::input_fingerprint(&j.sha256, &j.georef, &attrs, crs.epsg);
+        let content = Database::source_content(&j.sha256, args.wall_thickness);
+        let fp = Database::input_fingerprint(&content, &j.georef, &attrs, crs.epsg);
         if db.fingerprint(&j.id)?.as_deref() == Some(fp.as_str()) {
             out.note(&format!("{}: unchanged ({}), skipped", j.id, j.scan.display()));
             summary.georef_rms.insert(j.id.clone(), j.georef.rms);
@@ -349,14 +352,20 @@ pub fn run(args: ImportArgs, out: &Output) -> Result<()> {
     }
     // 4. Reconstruct in parallel; this thread is the only writer.
     let progress = out.progress();
-    let max_points = super::output::max_points(args.max_points, wellbim::io::PIPELINE_BYTES_PER_POINT);
+    let opts = wellbim::pipeline::ReconstructOptions {
+        max_points: super::output::max_points(args.max_points, wellbim::io::PIPELINE_BYTES_PER_POINT),
+        time_limit,
+        wall_thickness: args.wall_thickness,
+        ..Default::default()
+    };
+    let opts = &opts;
     let (tx, rx) = std::sync::mpsc::channel::<(usize, wellbim::Result<Reconstruction>)>();
     std::thread::scope(|s| -> Result<()> {
         let todo_ref = &todo;
         let progress_ref = &progress;
         s.spawn(move || {
             todo_ref.par_iter().enumerate().for_each_with(tx, |tx, (k, j)| {
-                let r = reconstruct(&j.scan, max_points, progress_ref);
+                let r = reconstruct(&j.scan, opts, progress_ref);
                 let _ = tx.send((k, r));
             });
         });

@@ -93,6 +93,28 @@ pub fn max_points(arg: Option<u64>, bytes_per_point: u64) -> Option<u64> {
     }
 }
 
+/// `--time-limit SECS`: none given: scaled with the scan's points; 0: no limit.
+pub fn time_limit(arg: Option<f64>) -> anyhow::Result<wellbim::pipeline::TimeLimit> {
+    use wellbim::pipeline::TimeLimit;
+    Ok(match arg {
+        None => TimeLimit::Scaled,
+        Some(0.0) => TimeLimit::Unlimited,
+        Some(s) if s.is_finite() && s > 0.0 => TimeLimit::After(std::time::Duration::from_secs_f64(s)),
+        Some(s) => {
+            return Err(UsageError(format!(
+                "--time-limit must be a number of seconds (0: no limit), got {s}"
+            ))
+            .into())
+        }
+    })
+}
+
+/// The help text of `--time-limit`.
+pub const TIME_LIMIT_HELP: &str = "Stop a reconstruction that runs longer than this many seconds (exit code 2, nothing written). Default: 60 s plus 20 s per million points; 0: no limit";
+
+/// The help text of `--wall-thickness`.
+pub const WALL_THICKNESS_HELP: &str = "The chamber's wall thickness in metres, from drawings or a survey (a scan from inside cannot measure it): stored with the well, and the exports model the concrete structure around the inner space";
+
 /// The help text of `--max-points`.
 pub const MAX_POINTS_HELP: &str =
     "Refuse scans with more points than this, before reading them (exit code 2). \

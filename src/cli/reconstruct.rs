@@ -16,7 +16,8 @@ use wellbim::pipeline::{reconstruct_file_detailed, ReconstructOptions, Reconstru
     wellbim reconstruct scan.e57 -o scan.reconstruction.json --svg scan.plan.svg\n  \
     wellbim --json reconstruct scan.las > scan.json\n  \
     wellbim reconstruct scan.ply --no-cables\n  \
-    wellbim reconstruct huge.laz --max-points 50000000")]
+    wellbim reconstruct huge.laz --max-points 50000000 --time-limit 900\n  \
+    wellbim reconstruct scan.e57 --wall-thickness 0.25 -o scan.json")]
 pub struct Args {
     /// The scan (PLY, E57, LAS, LAZ, PTS, XYZ/TXT/CSV), z up, metres.
     pub scan: PathBuf,
@@ -31,12 +32,18 @@ pub struct Args {
     pub no_cables: bool,
     #[arg(long, value_name = "N", help = super::output::MAX_POINTS_HELP)]
     pub max_points: Option<u64>,
+    #[arg(long, value_name = "SECS", allow_hyphen_values = true, help = super::output::TIME_LIMIT_HELP)]
+    pub time_limit: Option<f64>,
+    #[arg(long, value_name = "M", allow_hyphen_values = true, help = super::output::WALL_THICKNESS_HELP)]
+    pub wall_thickness: Option<f64>,
 }
 
 pub fn run(args: Args, out: &Output) -> anyhow::Result<()> {
     let opts = ReconstructOptions {
         run_cables: !args.no_cables,
         max_points: super::output::max_points(args.max_points, wellbim::io::PIPELINE_BYTES_PER_POINT),
+        time_limit: super::output::time_limit(args.time_limit)?,
+        wall_thickness: args.wall_thickness,
         ..Default::default()
     };
     let d = reconstruct_file_detailed(&args.scan, &opts, &out.progress())?;
@@ -117,6 +124,9 @@ pub fn human(r: &Reconstruction) -> String {
         None => {
             let _ = writeln!(s, "  neck        none found");
         }
+    }
+    if let Some(t) = c.wall_thickness {
+        let _ = writeln!(s, "  walls       {t:.3} m thick (given)");
     }
     let _ = writeln!(s, "  cables      {}", r.cables.len());
     let total: f64 = r.stages.iter().map(|st| st.ms).sum();

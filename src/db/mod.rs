@@ -459,8 +459,18 @@ impl Database {
             .map_err(self.sql())
     }
 
-    /// The fingerprint of an import input: source content, georeference, attributes, CRS. The
-    /// survey date is not part of it: re-importing the same file another day is a no-op.
+    /// What the fingerprint takes as the source's content: its SHA-256, and a wall thickness given
+    /// at import (not in the scan, but an input all the same: another one is a change).
+    pub fn source_content(source_sha256: &str, wall_thickness: Option<f64>) -> String {
+        match wall_thickness {
+            Some(t) => format!("{source_sha256}+wall_thickness={t}"),
+            None => source_sha256.to_string(),
+        }
+    }
+
+    /// The fingerprint of an import input: source content ([`Self::source_content`]),
+    /// georeference, attributes, CRS. The survey date is not part of it: re-importing the same
+    /// file another day is a no-op.
     pub fn input_fingerprint(
         source_sha256: &str,
         georef: &Georef,
@@ -1711,7 +1721,10 @@ fn write_well(
     let record = build::georeference(input)?;
     let sizes = (record.cables.len(), record.ports.len());
     let fp = Database::input_fingerprint(
-        &input.reconstruction.source.sha256,
+        &Database::source_content(
+            &input.reconstruction.source.sha256,
+            input.reconstruction.chamber.wall_thickness,
+        ),
         &input.georef,
         &input.attrs,
         input.crs.epsg,

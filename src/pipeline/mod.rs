@@ -8,6 +8,7 @@ pub mod types;
 
 use crate::cloud::PointCloud;
 use crate::contour::{self, ContourInput, ContourOptions};
+use crate::deadline::Deadline;
 use crate::error::{Error, Result};
 use crate::filter::{
     radius_outlier, statistical_outlier, voxel_downsample, Downsampled, RadiusOutlierOptions,
@@ -18,7 +19,7 @@ use crate::progress::Progress;
 use crate::segment::{footprint, segment, Footprint, FootprintParams, SegmentOptions, Segmentation};
 use crate::skeleton::{self, CableContext, CableOptions};
 use std::path::Path;
-use std::time::Instant;
+use std::time::{Duration, Instant};
 pub use types::*;
 
 /// Options of every stage; `Default` is what `wellbim reconstruct` uses.
@@ -39,6 +40,58 @@ pub struct ReconstructOptions {
     /// [`reconstruct_file`]: refuse scans with more points than this, before reading them
     /// (`io::ReadOptions::max_points`). `None`: no limit.
     pub max_points: Option<u64>,
+    /// Stop with a stage error once the reconstruction (after reading) has run this long; see
+    /// [`crate::deadline`].
+    pub time_limit: TimeLimit,
+    /// The chamber's wall thickness (metres) when drawings or a survey give it: a scan from inside
+    /// cannot measure it. It goes with the well into the database, and the exports then model the
+    /// concrete structure (outline offset outwards) instead of the inner space only. `None`:
+    /// unknown. At most [`MAX_WALL_THICKNESS`].
+    pub wall_thickness: Option<f64>,
+}
+
+/// The thickest chamber wall accepted (metres); cable chambers have 0.1–0.5 m.
+pub const MAX_WALL_THICKNESS: f64 = 2.0;
+
+/// A wall thickness must be more than 0 and at most [`MAX_WALL_THICKNESS`] metres.
+pub fn check_wall_thickness(t: f64) -> Result<()> {
+    if t.is_finite() && t > 0.0 && t <= MAX_WALL_THICKNESS {
+        Ok(())
+    } else {
+        Err(Error::Invalid(format!(
+            "wall thickness must be more than 0 and at most {MAX_WALL_THICKNESS} m, got {t}"
+        )))
+    }
+}
+
+/// How long a reconstruction may run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum TimeLimit {
+    /// No limit (the library's default).
+    #[default]
+    Unlimited,
+    /// A fixed limit.
+    After(Duration),
+    /// [`scaled_time_limit`] of the scan's point count (the command line's default).
+    Scaled,
+}
+
+impl TimeLimit {
+    /// The limit for a scan of `points` points.
+    pub fn resolve(self, points: usize) -> Option<Duration> {
+        match self {
+            TimeLimit::Unlimited => None,
+            TimeLimit::After(d) => Some(d),
+            TimeLimit::Scaled => Some(scaled_time_limit(points)),
+        }
+    }
+}
+
+/// A generous time limit for a scan of `points` points: 60 s plus 20 s per million points. The
+/// whole pipeline measured 0.9–1.6 s per million points on 2 loaded cores (docs/performance.md),
+/// so a scan that reaches it is pathological, not large.
+pub fn scaled_time_limit(points: usize) -> Duration {
+    Duration::from_secs_f64(60.0 + 20.0 * points as f64 / 1e6)
 }
 
 impl Default for ReconstructOptions {
@@ -53,6 +106,8 @@ impl Default for ReconstructOptions {
             cables: CableOptions::default(),
             run_cables: true,
             max_points: None,
+            time_limit: TimeLimit::Unlimited,
+            wall_thickness: None,
         }
     }
 }
@@ -221,6 +276,9 @@ pub fn reconstruct_detailed(
     opts: &ReconstructOptions,
     progress: &Progress,
 ) -> Result<Detailed> {
+    if let Some(t) = opts.wall_thickness {
+        check_wall_thickness(t)?;
+    }
     if cloud.len() < 100 {
         return Err(Error::stage(
             "radius_outlier",
@@ -250,6 +308,7 @@ fn reconstruct_local(
     progress: &Progress,
 ) -> Result<Detailed> {
     let mut stages = Vec::new();
+    let deadline = Deadline::from_limit(opts.time_limit.resolve(cloud.len()));
 
     let bar = progress.stage("outliers", 0);
     let t0 = Instant::now();
@@ -292,6 +351,7 @@ fn reconstruct_local(
     }
     drop(bar);
 
+    deadline.check("radius_outlier")?;
     let bar = progress.stage("downsample", 0);
     let t0 = Instant::now();
     let mut vox = opts.voxel.clone();
@@ -309,11 +369,13 @@ fn reconstruct_local(
     );
     drop(bar);
 
+    deadline.check("voxel_downsample")?;
     let bar = progress.stage("segment", 0);
     let seg = segment(&cleaned, &down, &opts.segment)?;
     stages.extend(seg.stages.iter().cloned());
     drop(bar);
 
+    deadline.check("segment")?;
     let bar = progress.stage("contour", 0);
     let t0 = Instant::now();
     let completed = opts
@@ -340,6 +402,7 @@ fn reconstruct_local(
     );
     drop(bar);
 
+    deadline.check("contour")?;
     let mut cables = Vec::new();
     if opts.run_cables {
         let bar = progress.stage("cables", 0);
@@ -353,7 +416,11 @@ fn reconstruct_local(
             neck: seg.neck,
             spacing,
         };
-        cables = skeleton::extract_cables(&interior, &ctx, &opts.cables)?;
+        let cable_opts = CableOptions {
+            deadline,
+            ..opts.cables.clone()
+        };
+        cables = skeleton::extract_cables(&interior, &ctx, &cable_opts)?;
         record(&mut stages, "cables", t0, interior.len(), cables.len());
         drop(bar);
     }
@@ -369,7 +436,7 @@ fn reconstruct_local(
         perimeter: c.perimeter,
         alpha: c.alpha,
         neck: seg.neck,
-        wall_thickness: None,
+        wall_thickness: opts.wall_thickness,
     };
     let reconstruction = Reconstruction {
         schema: RECONSTRUCTION_SCHEMA.to_string(),

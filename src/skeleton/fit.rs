@@ -9,6 +9,7 @@
 
 use super::geom::*;
 use crate::cloud::SpatialIndex;
+use crate::deadline::Deadline;
 use rayon::prelude::*;
 
 /// A medial point: the centre of the maximal inscribed circle of one seed's cross-section.
@@ -38,16 +39,22 @@ pub struct FitParams {
 }
 
 /// Fits every seed in parallel; returns the accepted medial points in seed order, with the RMS
-/// residual of each fit.
+/// residual of each fit. Seeds are skipped once `deadline` has passed (the caller checks it).
 pub fn axis_points(
     pts: &[V3],
     index: &SpatialIndex,
     seeds: &[usize],
     fp: &FitParams,
+    deadline: &Deadline,
 ) -> Vec<(AxisPoint, f64)> {
     seeds
         .par_iter()
-        .filter_map(|&s| fit_seed(pts, index, s, fp))
+        .filter_map(|&s| {
+            if deadline.expired() {
+                return None;
+            }
+            fit_seed(pts, index, s, fp)
+        })
         .collect()
 }
 

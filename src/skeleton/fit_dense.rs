@@ -10,6 +10,7 @@
 use super::fit::{arc_stats, AxisPoint};
 use super::geom::*;
 use crate::cloud::SpatialIndex;
+use crate::deadline::Deadline;
 use rayon::prelude::*;
 
 /// Parameters of the per-seed fits (all lengths in metres).
@@ -22,17 +23,22 @@ pub struct DenseParams {
     pub eps: f64,
 }
 
-/// Fits every seed in parallel; returns the accepted medial points in seed order.
+/// Fits every seed in parallel; returns the accepted medial points in seed order. Seeds are
+/// skipped once `deadline` has passed (the caller checks it).
 pub fn axis_points(
     pts: &[V3],
     nrm: &[(V3, f64)],
     index: &SpatialIndex,
     seeds: &[usize],
     fp: &DenseParams,
+    deadline: &Deadline,
 ) -> Vec<AxisPoint> {
     seeds
         .par_iter()
         .filter_map(|&s| {
+            if deadline.expired() {
+                return None;
+            }
             let first = fit_seed(pts, nrm, index, s, fp.rho, fp)?;
             if first.r > 1.2 * fp.rho {
                 // Wide cable: refit over a neighbourhood matched to its radius.

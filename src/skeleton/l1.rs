@@ -16,6 +16,7 @@
 
 use super::geom::*;
 use crate::cloud::SpatialIndex;
+use crate::deadline::Deadline;
 use rayon::prelude::*;
 
 #[derive(Debug, Clone, Copy)]
@@ -43,8 +44,15 @@ fn theta(r2: f64, h: f64) -> f64 {
     (-r2 / (0.25 * h * h)).exp()
 }
 
-/// Runs the contraction. `q_dirs`, when given, holds a unit direction per input point.
-pub fn l1_medial(q: &[V3], q_dirs: Option<&[V3]>, x0: Vec<V3>, opts: &L1Options) -> L1Skeleton {
+/// Runs the contraction. `q_dirs`, when given, holds a unit direction per input point. Stops
+/// iterating once `deadline` has passed (the caller checks it).
+pub fn l1_medial(
+    q: &[V3],
+    q_dirs: Option<&[V3]>,
+    x0: Vec<V3>,
+    opts: &L1Options,
+    deadline: &Deadline,
+) -> L1Skeleton {
     if q.is_empty() || x0.is_empty() || opts.h.is_nan() || opts.h <= 0.0 {
         return L1Skeleton::default();
     }
@@ -76,6 +84,9 @@ pub fn l1_medial(q: &[V3], q_dirs: Option<&[V3]>, x0: Vec<V3>, opts: &L1Options)
     let mut h = opts.h;
     for _stage in 0..opts.stages.max(1) {
         for _it in 0..opts.iterations.max(1) {
+            if deadline.expired() {
+                break;
+            }
             let x_index = SpatialIndex::new(&x);
             let new: Vec<(V3, V3, f64)> = x
                 .par_iter()
@@ -182,6 +193,7 @@ mod tests {
                 iterations: 12,
                 mu: 0.35,
             },
+            &Deadline::NONE,
         );
         let inner: Vec<usize> = (0..sk.points.len())
             .filter(|&i| sk.points[i][0] > 0.15 && sk.points[i][0] < 0.85)

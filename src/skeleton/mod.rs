@@ -24,6 +24,7 @@ pub mod trace;
 pub mod walls;
 
 use crate::cloud::{PointCloud, SpatialIndex};
+use crate::deadline::Deadline;
 use crate::error::{Error, Result};
 use crate::pipeline::types::{Cable, CableEnd, Segment};
 use crate::types::Neck;
@@ -64,6 +65,9 @@ pub struct CableOptions {
     pub snap_tolerance: f64,
     /// Output centreline vertex spacing (metres).
     pub output_step: f64,
+    /// Stop with a stage error once this has passed (checked between steps and inside the
+    /// per-seed and per-iteration loops).
+    pub deadline: Deadline,
 }
 
 impl Default for CableOptions {
@@ -78,6 +82,7 @@ impl Default for CableOptions {
             standard_diameters: Vec::new(),
             snap_tolerance: 0.15,
             output_step: 0.03,
+            deadline: Deadline::NONE,
         }
     }
 }
@@ -229,6 +234,7 @@ pub fn extract_cables_report(
         return Ok(empty_report(None, pts.len()));
     }
     mark("voxel");
+    opts.deadline.check("cables")?;
     let (medial, eps, seed_grid, rho): (Vec<fit::AxisPoint>, f64, f64, f64) = if dense {
         let nrm = prep::normals(&pts, &index, 10);
         let mut thick: Vec<f64> = nrm.iter().map(|n| n.1).filter(|t| t.is_finite()).collect();
@@ -250,7 +256,7 @@ pub fn extract_cables_report(
             eps,
         };
         (
-            fit_dense::axis_points(&pts, &nrm, &index, &seeds, &dp),
+            fit_dense::axis_points(&pts, &nrm, &index, &seeds, &dp, &opts.deadline),
             eps,
             seed_grid,
             rho,
@@ -277,7 +283,7 @@ pub fn extract_cables_report(
             .step_by((seeds.len() / 300).max(1))
             .copied()
             .collect();
-        let mut pilot_rms: Vec<f64> = fit::axis_points(&pts, &index, &pilot, &fp)
+        let mut pilot_rms: Vec<f64> = fit::axis_points(&pts, &index, &pilot, &fp, &opts.deadline)
             .into_iter()
             .map(|(_, r)| r)
             .collect();
@@ -290,13 +296,14 @@ pub fn extract_cables_report(
         };
         let eps = (2.5 * sigma).clamp(0.003, 0.012);
         fp.eps = eps;
-        let medial = fit::axis_points(&pts, &index, &seeds, &fp)
+        let medial = fit::axis_points(&pts, &index, &seeds, &fp, &opts.deadline)
             .into_iter()
             .map(|(a, _)| a)
             .collect();
         (medial, eps, seed_grid, rho)
     };
     mark("medial");
+    opts.deadline.check("cables")?;
     let mut rs: Vec<f64> = medial.iter().map(|m| m.r).collect();
     let r_low = if rs.is_empty() {
         opts.min_radius
@@ -352,8 +359,10 @@ pub fn extract_cables_report(
             iterations: 4,
             mu: 0.35,
         },
+        &opts.deadline,
     );
     mark("l1");
+    opts.deadline.check("cables")?;
     let q_index = SpatialIndex::new(&q);
     let sk_r: Vec<f64> = sk
         .points
@@ -390,6 +399,7 @@ pub fn extract_cables_report(
     let branches = trace::trace(&sk.points, &sk.dirs, &sk.sigma, &sk_r, &tp);
     let joined = trace::join(&branches, &tp);
     mark("trace");
+    opts.deadline.check("cables")?;
     let joined: Vec<trace::RawCable> = joined
         .into_iter()
         .filter(|c| polyline_length(&c.pts) >= 0.5 * opts.min_length)
@@ -404,6 +414,7 @@ pub fn extract_cables_report(
     };
     let refined = refine::refine(&joined, &pts, &index, &rp);
     mark("refine");
+    opts.deadline.check("cables")?;
     let debug = CableDebug {
         medial: medial.clone(),
         branches: branches.iter().map(|b| b.pts.clone()).collect(),
