@@ -51,6 +51,44 @@ where
     Ok(())
 }
 
+/// Writes several files that belong together (a `.gltf` and its `.bin`): every one is written to
+/// a temporary file next to its target and synced first, and only when all of them are complete
+/// are they renamed over their targets, in the order given. A failure while writing leaves every
+/// target as it was and no temporary behind; what remains is the moment between two renames (a
+/// crash there leaves the first new file beside the second old one), so give the file that refers
+/// to the others last.
+pub fn write_atomic_all(files: &[(&Path, &[u8])]) -> Result<()> {
+    let mut ready = Vec::with_capacity(files.len());
+    for (path, bytes) in files {
+        let dir = match path.parent() {
+            Some(d) if !d.as_os_str().is_empty() => d,
+            _ => Path::new("."),
+        };
+        if path.is_dir() {
+            return Err(Error::io(
+                path,
+                std::io::Error::new(
+                    std::io::ErrorKind::IsADirectory,
+                    "is a directory, expected a file path",
+                ),
+            ));
+        }
+        let mut tmp = tempfile::Builder::new()
+            .prefix(".wellbim-")
+            .suffix(".tmp")
+            .tempfile_in(dir)
+            .map_err(|e| Error::io(path, e))?;
+        tmp.write_all(bytes).map_err(|e| Error::io(path, e))?;
+        set_final_permissions(tmp.as_file(), path)?;
+        tmp.as_file().sync_all().map_err(|e| Error::io(path, e))?;
+        ready.push((tmp, *path));
+    }
+    for (tmp, path) in ready {
+        tmp.persist(path).map_err(|e| Error::io(path, e.error))?;
+    }
+    Ok(())
+}
+
 /// Temporary files are created private (0600); give the result the permissions of the file it
 /// replaces, or the usual 0644 for a new one.
 fn set_final_permissions(tmp: &std::fs::File, path: &Path) -> Result<()> {
@@ -78,6 +116,31 @@ pub fn io_err(path: &Path) -> impl Fn(std::io::Error) -> Error + '_ {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn files_written_together_are_all_replaced_or_none() {
+        let d = tempfile::tempdir().unwrap();
+        let (a, b) = (d.path().join("x.bin"), d.path().join("x.gltf"));
+        std::fs::write(&a, b"old bin").unwrap();
+        std::fs::write(&b, b"old json").unwrap();
+        // the second target cannot be written (it is a directory): neither file changes
+        let sub = d.path().join("sub");
+        std::fs::create_dir(&sub).unwrap();
+        assert!(write_atomic_all(&[(&a, b"new bin"), (&sub, b"new json")]).is_err());
+        assert_eq!(std::fs::read(&a).unwrap(), b"old bin");
+        // nor when the second's directory is missing
+        let gone = d.path().join("missing").join("x.gltf");
+        assert!(write_atomic_all(&[(&a, b"new bin"), (&gone, b"new json")]).is_err());
+        assert_eq!(std::fs::read(&a).unwrap(), b"old bin");
+        assert_eq!(
+            std::fs::read_dir(d.path()).unwrap().count(),
+            3,
+            "a temporary was left"
+        );
+        write_atomic_all(&[(&a, b"new bin"), (&b, b"new json")]).unwrap();
+        assert_eq!(std::fs::read(&a).unwrap(), b"new bin");
+        assert_eq!(std::fs::read(&b).unwrap(), b"new json");
+    }
 
     #[test]
     fn failed_write_leaves_old_file() {

@@ -528,7 +528,8 @@ pub fn to_gltf_separate(
     Ok((js, doc.bin, stats))
 }
 
-/// Writes a `.glb`, or a `.gltf` plus `<stem>.bin` next to it, atomically.
+/// Writes a `.glb`, or a `.gltf` plus `<stem>.bin` next to it, atomically (both complete before
+/// either replaces an existing pair: [`crate::io::atomic::write_atomic_all`]).
 pub fn write(path: &Path, set: &AssetSet, opts: &GltfOptions) -> Result<ExportStats> {
     let container = opts.container.unwrap_or_else(|| {
         if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("gltf")) {
@@ -562,15 +563,13 @@ pub fn write(path: &Path, set: &AssetSet, opts: &GltfOptions) -> Result<ExportSt
                 })
                 .collect();
             let (js, bin, mut stats) = to_gltf_separate(set, opts, &uri)?;
-            let nb = write_bytes(&bin_path, &bin)?;
-            let nj = match write_bytes(path, &js) {
-                Ok(n) => n,
-                Err(e) => {
-                    let _ = std::fs::remove_file(&bin_path);
-                    return Err(e);
-                }
-            };
-            stats.bytes = nb + nj;
+            // both complete before either replaces a good pair; the .gltf, which refers to the
+            // .bin, goes last
+            crate::io::atomic::write_atomic_all(&[
+                (bin_path.as_path(), bin.as_slice()),
+                (path, js.as_slice()),
+            ])?;
+            stats.bytes = (bin.len() + js.len()) as u64;
             Ok(stats)
         }
     }
