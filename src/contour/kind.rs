@@ -108,21 +108,92 @@ pub fn corners(segments: &[Segment]) -> Vec<Corner> {
     out
 }
 
+/// Douglas–Peucker tolerance (metres) of the simplified outline [`classify_kind`] reads when the
+/// pieces do not describe the walls.
+pub const KIND_SIMPLIFY: f64 = 0.04;
+
+/// Share of the perimeter that must be long walls for the pieces to be read as they are.
+pub const KIND_MIN_WALL_SHARE: f64 = 0.6;
+
+/// The share of the outline's length in long walls (lines of at least 10 cm and 3 % of the
+/// perimeter).
+fn long_wall_share(segments: &[Segment]) -> f64 {
+    let perim: f64 = segments.iter().map(|s| s.length()).sum();
+    if perim <= 0.0 {
+        return 0.0;
+    }
+    let min_len = (0.03 * perim).max(0.10);
+    let long: f64 = segments
+        .iter()
+        .filter(|s| matches!(s, Segment::Line { .. }) && s.length() >= min_len)
+        .map(|s| s.length())
+        .sum();
+    long / perim
+}
+
 /// The well kind from the outline (straight / corner / tee / cross, irregular when none fits).
 /// `segments` may be empty: the contour's edges are used then.
+///
+/// When less than [`KIND_MIN_WALL_SHARE`] of the outline is long walls, the pieces do not
+/// describe the walls — a contour the vectoriser could not split into lines and arcs comes as a
+/// polygon of a hundred short edges — and the contour simplified by Douglas–Peucker at
+/// [`KIND_SIMPLIFY`], with vertices turning by less than 10° dropped, is read instead. A jagged
+/// polygon of a right outline then reads as its kind (unit test: every sample shape with a vertex
+/// every 2 cm, ±8 mm off the wall). Measured on the 12 eval samples: a vectorised outline has
+/// 84–96 % in long walls; the one polygon fallback (cross-s1, 148 vertices) 36 % — its pieces
+/// read as a corner, simplified it reads as irregular, because one of its arms is garbled (21 cm
+/// Hausdorff), not just jagged.
 pub fn classify_kind(contour: &[[f64; 2]], segments: &[Segment]) -> WellKind {
     let owned: Vec<Segment>;
     let segs = if segments.is_empty() {
-        owned = (0..contour.len())
-            .map(|i| Segment::Line {
-                start: contour[i],
-                end: contour[(i + 1) % contour.len()],
-            })
-            .collect();
+        owned = edges(contour);
         &owned
     } else {
         segments
     };
+    if contour.len() >= 8 && long_wall_share(segs) < KIND_MIN_WALL_SHARE {
+        let keep = super::vectorize::dp_closed(contour, KIND_SIMPLIFY);
+        let simple = merge_straight(keep.iter().map(|&i| contour[i]).collect());
+        if simple.len() >= 4 && simple.len() < contour.len() {
+            return classify_pieces(&edges(&simple));
+        }
+    }
+    classify_pieces(segs)
+}
+
+/// Drops vertices of a closed polygon where it turns by less than 10° (flattest first): a wall
+/// with a notch where a cable meets it is one wall.
+fn merge_straight(mut p: Vec<[f64; 2]>) -> Vec<[f64; 2]> {
+    let flat = 10f64.to_radians();
+    while p.len() > 4 {
+        let n = p.len();
+        let turn = |i: usize| {
+            let (a, b, c) = (p[(i + n - 1) % n], p[i], p[(i + 1) % n]);
+            angle([b[0] - a[0], b[1] - a[1]], [c[0] - b[0], c[1] - b[1]]).abs()
+        };
+        let Some((i, t)) = (0..n).map(|i| (i, turn(i))).min_by(|x, y| x.1.total_cmp(&y.1)) else {
+            break;
+        };
+        if t >= flat {
+            break;
+        }
+        p.remove(i);
+    }
+    p
+}
+
+/// The closed polygon's edges as line pieces.
+fn edges(contour: &[[f64; 2]]) -> Vec<Segment> {
+    (0..contour.len())
+        .map(|i| Segment::Line {
+            start: contour[i],
+            end: contour[(i + 1) % contour.len()],
+        })
+        .collect()
+}
+
+/// The kind from the corners between the long walls of `segs`.
+fn classify_pieces(segs: &[Segment]) -> WellKind {
     let cs = corners(segs);
     let min_turn = 25f64.to_radians();
     let quarter = std::f64::consts::FRAC_PI_2;
@@ -178,5 +249,48 @@ pub fn classify_kind(contour: &[[f64; 2]], segments: &[Segment]) -> WellKind {
         }
         (4, 8) if units.iter().all(|u| u.1 == 1) && gaps().iter().all(|g| *g == 2) => WellKind::Cross,
         _ => WellKind::Irregular,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::contour::synth::{rounded_polygon, shape, shape_kind};
+
+    /// An outline as the polygon fallback gives it: every 2 cm a vertex, ±8 mm off the wall, so no
+    /// edge is a long wall.
+    fn jagged(kind: &str) -> Vec<[f64; 2]> {
+        let (v, r) = shape(kind).unwrap();
+        let mut s = 17u64;
+        rounded_polygon(&v, &r, 0.02)
+            .into_iter()
+            .map(|p| {
+                s = s
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                let u = (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+                [p[0] + 0.016 * u, p[1] - 0.016 * u]
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_jagged_polygon_outline_is_still_its_kind() {
+        for kind in ["straight", "corner", "tee", "cross"] {
+            let c = jagged(kind);
+            assert!(c.len() > 100);
+            // the pieces alone see too few long walls
+            assert!(long_wall_share(&edges(&c)) < KIND_MIN_WALL_SHARE, "{kind}");
+            assert_eq!(classify_kind(&c, &[]), shape_kind(kind), "{kind}");
+        }
+        // a pentagon with 108° corners stays irregular however it is sampled
+        let penta: Vec<[f64; 2]> = (0..5)
+            .map(|i| {
+                let a = i as f64 * std::f64::consts::TAU / 5.0;
+                [1.5 * a.cos(), 1.5 * a.sin()]
+            })
+            .collect();
+        let fine = rounded_polygon(&penta, &[0.0; 5], 0.02);
+        assert_eq!(classify_kind(&fine, &[]), WellKind::Irregular);
     }
 }

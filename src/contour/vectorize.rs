@@ -82,7 +82,7 @@ fn model(pts: &[[f64; 2]], tol: f64, max_r: f64) -> Option<(Geom, f64)> {
 }
 
 /// Douglas–Peucker breakpoints of the closed loop `l` (indices, sorted).
-fn dp_closed(l: &[[f64; 2]], tol: f64) -> Vec<usize> {
+pub(crate) fn dp_closed(l: &[[f64; 2]], tol: f64) -> Vec<usize> {
     let m = l.len();
     let far = (1..m)
         .max_by(|a, b| metrics::dist(l[0], l[*a]).total_cmp(&metrics::dist(l[0], l[*b])))
