@@ -273,6 +273,44 @@ pub struct Scan {
     pub meta: ScanMeta,
 }
 
+thread_local! {
+    static IN_DECODER: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
+/// True while this thread runs a third-party decoder (las/laz, e57) under the reader's panic
+/// guard: the binary's panic hook stays quiet then, because the panic becomes an error.
+pub fn in_decoder() -> bool {
+    IN_DECODER.with(|c| c.get())
+}
+
+/// Runs a reader built on a third-party decoder so that a panic inside it (a file variant the
+/// crate does not expect; fuzzing found and fixed such inputs by checking them first, this is the
+/// net under what it did not find) becomes a format error naming the file, not a crash. Under
+/// `cfg(fuzzing)` panics go through, so the fuzzer still sees them.
+fn guard_decoder<T>(path: &Path, what: &str, read: impl FnOnce() -> Result<T>) -> Result<T> {
+    if cfg!(fuzzing) {
+        return read();
+    }
+    let was = IN_DECODER.with(|c| c.replace(true));
+    let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(read));
+    IN_DECODER.with(|c| c.set(was));
+    r.unwrap_or_else(|p| {
+        let why = p
+            .downcast_ref::<&str>()
+            .map(|s| s.to_string())
+            .or_else(|| p.downcast_ref::<String>().cloned())
+            .unwrap_or_else(|| "no message".into());
+        Err(Error::format(
+            Some(path.to_path_buf()),
+            Position::None,
+            format!(
+                "the {what} decoder failed on this file ({why}): it is damaged or uses a variant \
+                 the decoder does not handle"
+            ),
+        ))
+    })
+}
+
 /// Reads a point-cloud file of any supported format into one cloud (E57 scans merged with a scan id
 /// per point and each scan's pose applied).
 pub fn read(path: &Path, opts: &ReadOptions) -> Result<Scan> {
@@ -287,8 +325,11 @@ pub fn read(path: &Path, opts: &ReadOptions) -> Result<Scan> {
     let mut header = serde_json::Map::new();
     let (cloud, scans) = match format {
         Format::Ply => (ply::read(path, opts, &mut header)?, Vec::new()),
-        Format::Las | Format::Laz => (lasfile::read(path, opts, &mut header)?, Vec::new()),
-        Format::E57 => e57file::read(path, opts, &mut header)?,
+        Format::Las | Format::Laz => (
+            guard_decoder(path, "LAS/LAZ", || lasfile::read(path, opts, &mut header))?,
+            Vec::new(),
+        ),
+        Format::E57 => guard_decoder(path, "E57", || e57file::read(path, opts, &mut header))?,
         Format::Pts => (text::read_pts(path, opts, &mut header)?, Vec::new()),
         Format::Xyz => (text::read_xyz(path, opts, &mut header)?, Vec::new()),
     };
@@ -500,6 +541,20 @@ pub(crate) fn attribute_name(name: &str) -> String {
 
 #[cfg(test)]
 mod tests {
+
+    #[test]
+    fn a_panicking_decoder_becomes_a_format_error() {
+        let p = Path::new("scan.laz");
+        let r: Result<()> = guard_decoder(p, "LAS/LAZ", || panic!("chunk table index out of range"));
+        let e = r.unwrap_err().to_string();
+        assert!(
+            e.contains("scan.laz") && e.contains("LAS/LAZ decoder failed") && e.contains("chunk table"),
+            "{e}"
+        );
+        assert!(!in_decoder());
+        assert_eq!(guard_decoder(p, "E57", || Ok(3)).unwrap(), 3);
+    }
+
     use super::*;
 
     #[test]
