@@ -25,6 +25,18 @@ pub fn write_atomic_file<F>(path: &Path, write: F) -> Result<()>
 where
     F: FnOnce(std::fs::File) -> Result<()>,
 {
+    let tmp = temp_beside(path)?;
+    let handle = tmp.as_file().try_clone().map_err(|e| Error::io(path, e))?;
+    write(handle)?;
+    set_final_permissions(tmp.as_file(), path)?;
+    tmp.as_file().sync_all().map_err(|e| Error::io(path, e))?;
+    tmp.persist(path).map_err(|e| Error::io(path, e.error))?;
+    Ok(())
+}
+
+/// A temporary file in the directory of `path` (so that the rename stays on one file system);
+/// refuses a `path` that is a directory.
+fn temp_beside(path: &Path) -> Result<tempfile::NamedTempFile> {
     let dir = match path.parent() {
         Some(d) if !d.as_os_str().is_empty() => d,
         _ => Path::new("."),
@@ -38,17 +50,11 @@ where
             ),
         ));
     }
-    let tmp = tempfile::Builder::new()
+    tempfile::Builder::new()
         .prefix(".wellbim-")
         .suffix(".tmp")
         .tempfile_in(dir)
-        .map_err(|e| Error::io(path, e))?;
-    let handle = tmp.as_file().try_clone().map_err(|e| Error::io(path, e))?;
-    write(handle)?;
-    set_final_permissions(tmp.as_file(), path)?;
-    tmp.as_file().sync_all().map_err(|e| Error::io(path, e))?;
-    tmp.persist(path).map_err(|e| Error::io(path, e.error))?;
-    Ok(())
+        .map_err(|e| Error::io(path, e))
 }
 
 /// Writes several files that belong together (a `.gltf` and its `.bin`): every one is written to
@@ -60,24 +66,7 @@ where
 pub fn write_atomic_all(files: &[(&Path, &[u8])]) -> Result<()> {
     let mut ready = Vec::with_capacity(files.len());
     for (path, bytes) in files {
-        let dir = match path.parent() {
-            Some(d) if !d.as_os_str().is_empty() => d,
-            _ => Path::new("."),
-        };
-        if path.is_dir() {
-            return Err(Error::io(
-                path,
-                std::io::Error::new(
-                    std::io::ErrorKind::IsADirectory,
-                    "is a directory, expected a file path",
-                ),
-            ));
-        }
-        let mut tmp = tempfile::Builder::new()
-            .prefix(".wellbim-")
-            .suffix(".tmp")
-            .tempfile_in(dir)
-            .map_err(|e| Error::io(path, e))?;
+        let mut tmp = temp_beside(path)?;
         tmp.write_all(bytes).map_err(|e| Error::io(path, e))?;
         set_final_permissions(tmp.as_file(), path)?;
         tmp.as_file().sync_all().map_err(|e| Error::io(path, e))?;
