@@ -3,6 +3,9 @@
 //! into one database at once.
 
 mod db_support;
+mod export_support;
+
+use export_support::validate;
 
 use db_support::*;
 use std::path::{Path, PathBuf};

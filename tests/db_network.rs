@@ -3,6 +3,9 @@
 //! idempotent re-import and replacement with history, queries and network commands.
 
 mod db_support;
+mod export_support;
+
+use export_support::validate;
 
 use db_support::*;
 use std::collections::BTreeSet;

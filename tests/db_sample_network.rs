@@ -7,6 +7,9 @@
 //! on the sample scans (ignored by default: it measures the cables stage as much as the linking).
 
 mod db_support;
+mod export_support;
+
+use export_support::validate;
 
 use std::collections::{BTreeMap, BTreeSet};
 use wellbim::db::assets::AssetSet;
@@ -340,7 +343,7 @@ fn run_truth_ports(seed: u64, wells: usize, noise: PortNoise) -> Outcome {
     }
     drop(db);
     if seed == 1 {
-        db_support::validate(&path);
+        validate(&path);
     }
     o
 }

@@ -10,6 +10,9 @@
 //! (`db_cli.rs` has the single-kill and two-process cases; these extend them.)
 
 mod db_support;
+mod export_support;
+
+use export_support::validate;
 
 use db_support::*;
 use std::collections::BTreeMap;
