@@ -67,7 +67,7 @@ pub fn corners(segments: &[Segment]) -> Vec<Corner> {
         return Vec::new();
     }
     let perim: f64 = segments.iter().map(|s| s.length()).sum();
-    let min_len = (0.03 * perim).max(0.10);
+    let min_len = long_wall_length(perim);
     let long: Vec<usize> = (0..n)
         .filter(|i| matches!(segments[*i], Segment::Line { .. }) && segments[*i].length() >= min_len)
         .collect();
@@ -115,6 +115,11 @@ pub const KIND_SIMPLIFY: f64 = 0.04;
 /// Share of the perimeter that must be long walls for the pieces to be read as they are.
 pub const KIND_MIN_WALL_SHARE: f64 = 0.6;
 
+/// The shortest line that is a long wall of an outline of perimeter `perim`: 10 cm and 3 % of it.
+fn long_wall_length(perim: f64) -> f64 {
+    (0.03 * perim).max(0.10)
+}
+
 /// The share of the outline's length in long walls (lines of at least 10 cm and 3 % of the
 /// perimeter).
 fn long_wall_share(segments: &[Segment]) -> f64 {
@@ -122,7 +127,7 @@ fn long_wall_share(segments: &[Segment]) -> f64 {
     if perim <= 0.0 {
         return 0.0;
     }
-    let min_len = (0.03 * perim).max(0.10);
+    let min_len = long_wall_length(perim);
     let long: f64 = segments
         .iter()
         .filter(|s| matches!(s, Segment::Line { .. }) && s.length() >= min_len)
@@ -256,20 +261,18 @@ fn classify_pieces(segs: &[Segment]) -> WellKind {
 mod tests {
     use super::*;
     use crate::contour::synth::{rounded_polygon, shape, shape_kind};
+    use crate::rng::Rng;
 
     /// An outline as the polygon fallback gives it: every 2 cm a vertex, ±8 mm off the wall, so no
     /// edge is a long wall.
     fn jagged(kind: &str) -> Vec<[f64; 2]> {
         let (v, r) = shape(kind).unwrap();
-        let mut s = 17u64;
+        let mut rng = Rng::new(17);
         rounded_polygon(&v, &r, 0.02)
             .into_iter()
             .map(|p| {
-                s = s
-                    .wrapping_mul(6364136223846793005)
-                    .wrapping_add(1442695040888963407);
-                let u = (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
-                [p[0] + 0.016 * u, p[1] - 0.016 * u]
+                let u = rng.range(-0.008, 0.008);
+                [p[0] + u, p[1] - u]
             })
             .collect()
     }
