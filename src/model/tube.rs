@@ -87,14 +87,7 @@ pub fn sweepable(line: &[[f64; 3]], radius: f64) -> Vec<[f64; 3]> {
 
 /// Distance from `p` to the segment `a`–`b`.
 fn segment_distance(p: [f64; 3], a: [f64; 3], b: [f64; 3]) -> f64 {
-    let d = sub(b, a);
-    let l2 = dot(d, d);
-    let t = if l2 > 0.0 {
-        (dot(sub(p, a), d) / l2).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    super::norm(sub(p, [a[0] + t * d[0], a[1] + t * d[1], a[2] + t * d[2]]))
+    crate::skeleton::geom::point_segment(p, a, b).0
 }
 
 /// Indices of the vertices Douglas–Peucker keeps at tolerance `tol` (first and last always).
