@@ -257,10 +257,11 @@ fn sample_wells_measured_levels() {
 }
 
 // Regression levels measured on this generator (docs/algorithms/cables.md), with a small margin.
-// Measured (12 wells): worst median centreline error 4.5 mm, worst ghost share 21 %, worst count
-// error 4, mean coverage 0.398 (of 0.757 observed), total count error 16, 4 of 12 counts exact.
+// Measured (12 wells, with the growth step): worst median centreline error 4.3 mm, worst ghost
+// share 14 %, worst count error 4, mean coverage 0.494 (of 0.757 observed), total count error 16,
+// 4 of 12 counts exact.
 const LEVEL_MEDIAN_ERROR: f64 = 0.007;
-const LEVEL_GHOSTS: f64 = 0.25;
+const LEVEL_GHOSTS: f64 = 0.2;
 const LEVEL_COUNT: usize = 4;
-const LEVEL_MEAN_COVERAGE: f64 = 0.37;
+const LEVEL_MEAN_COVERAGE: f64 = 0.46;
 const LEVEL_TOTAL_COUNT_ERROR: usize = 20;

@@ -16,6 +16,7 @@
 pub mod fit;
 pub mod fit_dense;
 pub mod geom;
+pub mod grow;
 pub mod l1;
 pub mod prep;
 pub mod refine;
@@ -65,6 +66,8 @@ pub struct CableOptions {
     pub snap_tolerance: f64,
     /// Output centreline vertex spacing (metres).
     pub output_step: f64,
+    /// Track each cable further along its own axis (fixed-radius slab fits) before joining.
+    pub grow: bool,
     /// Stop with a stage error once this has passed (checked between steps and inside the
     /// per-seed and per-iteration loops).
     pub deadline: Deadline,
@@ -82,6 +85,7 @@ impl Default for CableOptions {
             standard_diameters: Vec::new(),
             snap_tolerance: 0.15,
             output_step: 0.03,
+            grow: true,
             deadline: Deadline::NONE,
         }
     }
@@ -426,15 +430,13 @@ pub fn extract_cables_report(
     };
     // 6. Plausibility, ladders, walls.
     let height = (ctx.ceiling_z - ctx.floor_z).abs();
-    let mut keep: Vec<refine::Refined> = refined
-        .into_iter()
-        .filter(|c| {
-            polyline_length(&c.pts) >= opts.min_length
-                && c.fitted_fraction >= 0.4
-                && c.radius >= opts.min_radius
-                && c.radius <= opts.max_radius
-        })
-        .collect();
+    let plausible = |c: &refine::Refined| {
+        polyline_length(&c.pts) >= opts.min_length
+            && c.fitted_fraction >= 0.4
+            && c.radius >= opts.min_radius
+            && c.radius <= opts.max_radius
+    };
+    let mut keep: Vec<refine::Refined> = refined.into_iter().filter(plausible).collect();
     // A cable is hollow: its maximal inscribed spheres are empty, while a chance chain through
     // scattered points (mist, dust, pure noise) has as many points inside as on its surface.
     keep.retain(|c| {
@@ -454,12 +456,50 @@ pub fn extract_cables_report(
         (c.support as f64) / len >= 10.0 && 4 * inside <= c.support
     });
     drop_ladders(&mut keep, height);
-    let keep = join_fragments(keep, opts, h);
     let z_range = if ctx.ceiling_z > ctx.floor_z {
         [ctx.floor_z, ctx.ceiling_z]
     } else {
         [f64::NEG_INFINITY, f64::INFINITY]
     };
+    // 7. Growth along each cable's own axis, then one more refinement of the grown cables.
+    if opts.grow {
+        let gp = grow::GrowParams {
+            eps,
+            max_gap: opts.max_gap,
+            ..grow::GrowParams::default()
+        };
+        grow::grow(
+            &mut keep,
+            &pts,
+            &index,
+            &grow::Bounds {
+                contour: &ctx.contour,
+                z_range,
+            },
+            &gp,
+            &opts.deadline,
+        )?;
+        let raw: Vec<trace::RawCable> = keep
+            .iter()
+            .map(|c| trace::RawCable {
+                measured: vec![true; c.pts.len()],
+                pts: c.pts.clone(),
+                radius: c.radius,
+            })
+            .collect();
+        keep = refine::refine(&raw, &pts, &index, &refine::RefineParams { passes: 1, ..rp })
+            .into_iter()
+            .filter(|c| {
+                // Bridged stretches count as unfitted, so the fitted share is not asked again.
+                polyline_length(&c.pts) >= opts.min_length
+                    && c.radius >= opts.min_radius
+                    && c.radius <= opts.max_radius
+            })
+            .collect();
+    }
+    mark("grow");
+    opts.deadline.check("cables")?;
+    let keep = join_fragments(keep, opts, h);
     let mut cables: Vec<Cable> = keep.into_iter().map(|c| finish(c, ctx, opts, z_range)).collect();
     cables.sort_by(|a, b| {
         let ka = a.centerline.first().map(|p| (p[0], p[1])).unwrap_or_default();

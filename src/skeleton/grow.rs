@@ -1,0 +1,396 @@
+//! Growing cables along their own axis: from each end of a refined cable a fixed-radius cylinder is
+//! tracked forward through the working cloud, one short slab at a time. With the radius and the
+//! direction known, a centre needs only a handful of surface points on one side of the cable, so
+//! sparse stretches where independent seed fits failed (a few points across the cable, one side
+//! seen) are still followed, and an end that stopped short of its wall reaches it. Points on another
+//! cable's tube are not used, an end stops where it would retrace another cable, at the wall, and
+//! after `max_gap` without support; gaps it crossed are bridged by the Hermite curve of the
+//! skeleton join.
+
+use super::fit::arc_stats;
+use super::geom::*;
+use super::refine::Refined;
+use super::trace::{bridge_points, end_tangent};
+use crate::cloud::SpatialIndex;
+
+/// Parameters of the tracker (lengths in metres).
+#[derive(Debug, Clone, Copy)]
+pub struct GrowParams {
+    /// Advance per step when no support is found.
+    pub step: f64,
+    /// Slab length ahead of the current centre; doubled (once) on sparse stretches.
+    pub window: f64,
+    /// Range noise (the refinement's eps).
+    pub eps: f64,
+    /// Longest unsupported stretch crossed.
+    pub max_gap: f64,
+    /// Largest total length added at one end.
+    pub max_length: f64,
+    /// Fewest surface points of a slab fit.
+    pub min_points: usize,
+    /// Largest change of direction from one accepted centre to the next (radians).
+    pub max_turn: f64,
+}
+
+impl Default for GrowParams {
+    fn default() -> Self {
+        GrowParams {
+            step: 0.04,
+            window: 0.12,
+            eps: 0.004,
+            max_gap: 0.4,
+            max_length: 8.0,
+            min_points: 6,
+            max_turn: 25f64.to_radians(),
+        }
+    }
+}
+
+/// The chamber limits of tracking: floor outline (plan) and the z range.
+#[derive(Debug, Clone, Copy)]
+pub struct Bounds<'a> {
+    pub contour: &'a [[f64; 2]],
+    pub z_range: [f64; 2],
+}
+
+/// Vertices of all cables (2 cm apart) with their owner, for "is this on another cable" queries.
+struct Claims {
+    verts: Vec<V3>,
+    owner: Vec<(usize, f64)>,
+    index: SpatialIndex,
+    r_max: f64,
+}
+
+impl Claims {
+    fn new(cables: &[Refined]) -> Claims {
+        let mut verts = Vec::new();
+        let mut owner = Vec::new();
+        for (c, k) in cables.iter().enumerate() {
+            for p in resample(&k.pts, 0.02) {
+                verts.push(p);
+                owner.push((c, k.radius));
+            }
+        }
+        let r_max = owner.iter().map(|o| o.1).fold(0.0, f64::max);
+        let index = SpatialIndex::new(&verts);
+        Claims {
+            verts,
+            owner,
+            index,
+            r_max,
+        }
+    }
+
+    /// Whether `p` lies on or inside the tube of a cable other than `me`.
+    fn taken(&self, p: V3, me: usize, eps: f64) -> bool {
+        if self.verts.is_empty() {
+            return false;
+        }
+        let reach = self.r_max * 1.5 + 3.0 * eps;
+        self.index.within(&p, reach).into_iter().any(|j| {
+            let (c, r) = self.owner[j];
+            c != me && dist(p, self.verts[j]) < r + (3.0 * eps).max(0.3 * r)
+        })
+    }
+
+    /// Whether a centre `p` of a cable of radius `r` would lie on another cable's axis (retracing).
+    fn on_other_axis(&self, p: V3, me: usize, r: f64) -> bool {
+        if self.verts.is_empty() {
+            return false;
+        }
+        self.index.within(&p, self.r_max.max(r)).into_iter().any(|j| {
+            let (c, ro) = self.owner[j];
+            c != me && dist(p, self.verts[j]) < 0.8 * ro.max(r)
+        })
+    }
+}
+
+fn plan_distance_to_ring(p: [f64; 2], ring: &[[f64; 2]]) -> f64 {
+    let n = ring.len();
+    (0..n)
+        .map(|i| {
+            let a = ring[i];
+            let b = ring[(i + 1) % n];
+            point_segment([p[0], p[1], 0.0], [a[0], a[1], 0.0], [b[0], b[1], 0.0]).0
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// Whether a centre is still inside the chamber (more than `margin` from the walls, floor and
+/// ceiling).
+fn inside(p: V3, b: &Bounds, margin: f64) -> bool {
+    if p[2] < b.z_range[0] + margin || p[2] > b.z_range[1] - margin {
+        return false;
+    }
+    if b.contour.len() < 3 {
+        return true;
+    }
+    let q = [p[0], p[1]];
+    crate::model::polygon::contains(b.contour, q) && plan_distance_to_ring(q, b.contour) > margin
+}
+
+/// One slab fit ahead of `o` along `t`: the centre of the fixed-radius circle through the free
+/// surface points in `(0, window]`, or `None` without a plausible one-sided arc.
+#[allow(clippy::too_many_arguments)]
+fn slab_fit(
+    o: V3,
+    t: V3,
+    r: f64,
+    window: f64,
+    pts: &[V3],
+    index: &SpatialIndex,
+    claims: &Claims,
+    me: usize,
+    gp: &GrowParams,
+) -> Option<(V3, usize)> {
+    let (u, v) = basis(t);
+    let band = (3.0 * gp.eps).max(0.4 * r);
+    let mid = add(o, scale(t, 0.5 * window));
+    let reach = (0.25 * window * window + (r + band) * (r + band)).sqrt();
+    let mut q: Vec<[f64; 2]> = Vec::new();
+    let mut along: Vec<f64> = Vec::new();
+    for i in index.within(&mid, reach) {
+        let d = sub(pts[i], o);
+        let a = dot(d, t);
+        if a <= 0.0 || a > window {
+            continue;
+        }
+        let x = [dot(d, u), dot(d, v)];
+        if x[0].hypot(x[1]) > r + band {
+            continue;
+        }
+        if claims.taken(pts[i], me, gp.eps) {
+            continue;
+        }
+        q.push(x);
+        along.push(a);
+    }
+    if q.len() < gp.min_points {
+        return None;
+    }
+    let clip = (3.0 * gp.eps).max(0.25 * r);
+    let (c, rms, n_in) = fit_circle_geometric(&q, Circle { c: [0.0, 0.0], r }, clip, Some(r), 12)?;
+    if n_in < gp.min_points || c.c[0].hypot(c.c[1]) > 0.5 * r || rms > 0.6 * clip {
+        return None;
+    }
+    // A real one-sided arc: spread over the circle without a hole, empty inside.
+    let mut ang = Vec::new();
+    let mut a_sum = 0.0;
+    let mut inner = 0usize;
+    for (x, a) in q.iter().zip(&along) {
+        let dx = x[0] - c.c[0];
+        let dy = x[1] - c.c[1];
+        let e = dx.hypot(dy) - r;
+        if e.abs() < clip {
+            ang.push(dy.atan2(dx));
+            a_sum += a;
+        } else if e < -0.5 * r {
+            inner += 1;
+        }
+    }
+    let (span, hole) = arc_stats(&mut ang);
+    if span < 0.9 || hole > 0.6 * span || 3 * inner > n_in {
+        return None;
+    }
+    let a_mean = a_sum / ang.len().max(1) as f64;
+    Some((add(add(o, scale(t, a_mean)), add(scale(u, c.c[0]), scale(v, c.c[1]))), n_in))
+}
+
+/// Tracks one end (the last vertex of `path`) forward; returns the vertices to append (bridges
+/// included) and the surface points used.
+#[allow(clippy::too_many_arguments)]
+fn track(
+    path: &[V3],
+    r: f64,
+    me: usize,
+    pts: &[V3],
+    index: &SpatialIndex,
+    claims: &Claims,
+    bounds: &Bounds,
+    gp: &GrowParams,
+) -> (Vec<V3>, usize) {
+    let mut out: Vec<V3> = Vec::new();
+    let mut used = 0usize;
+    let Some(&start) = path.last() else {
+        return (out, 0);
+    };
+    let mut t = end_tangent(path, false, 0.2);
+    let mut last = start;
+    let mut probe = start;
+    let mut gap = 0.0;
+    let mut grown = 0.0;
+    let margin = 0.5 * r;
+    while grown < gp.max_length && inside(probe, bounds, margin) {
+        let mut hit = slab_fit(probe, t, r, gp.window, pts, index, claims, me, gp);
+        if hit.is_none() {
+            hit = slab_fit(probe, t, r, 2.0 * gp.window, pts, index, claims, me, gp);
+        }
+        let accepted = hit.and_then(|(c, n)| {
+            let d = dist(c, last);
+            if d < 0.25 * gp.step {
+                return None;
+            }
+            let tn = unit(sub(c, last))?;
+            let turn = dot(tn, t).clamp(-1.0, 1.0).acos();
+            (turn <= gp.max_turn && inside(c, bounds, margin) && !claims.on_other_axis(c, me, r))
+                .then_some((c, tn, n))
+        });
+        match accepted {
+            Some((c, tn, n)) => {
+                if gap > 0.0 {
+                    out.extend(bridge_points(last, t, c, scale(tn, -1.0), 0.02));
+                }
+                grown += dist(last, c);
+                out.push(c);
+                used += n;
+                t = unit(add(t, tn)).unwrap_or(tn);
+                last = c;
+                probe = c;
+                gap = 0.0;
+            }
+            None => {
+                gap += gp.step;
+                if gap > gp.max_gap {
+                    break;
+                }
+                probe = add(probe, scale(t, gp.step));
+            }
+        }
+    }
+    (out, used)
+}
+
+/// Grows every cable at both ends (sequentially, so a grown stretch is claimed before the next
+/// cable grows). Cables keep their radius; `support` counts the points the new stretches used.
+pub fn grow(
+    cables: &mut [Refined],
+    pts: &[V3],
+    index: &SpatialIndex,
+    bounds: &Bounds,
+    gp: &GrowParams,
+    deadline: &crate::deadline::Deadline,
+) -> crate::error::Result<()> {
+    for me in 0..cables.len() {
+        for end in 0..2 {
+            deadline.check("cables")?;
+            let claims = Claims::new(cables);
+            let c = &cables[me];
+            if c.pts.len() < 2 {
+                continue;
+            }
+            let path: Vec<V3> = if end == 1 {
+                c.pts.clone()
+            } else {
+                c.pts.iter().rev().copied().collect()
+            };
+            let (add_pts, used) = track(&path, c.radius, me, pts, index, &claims, bounds, gp);
+            if add_pts.is_empty() {
+                continue;
+            }
+            let c = &mut cables[me];
+            c.support += used;
+            if end == 1 {
+                c.pts.extend(add_pts);
+            } else {
+                let mut v: Vec<V3> = add_pts.into_iter().rev().collect();
+                v.extend_from_slice(&c.pts);
+                c.pts = v;
+            }
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::deadline::Deadline;
+    use crate::rng::Rng;
+
+    /// A one-sided scan of a straight horizontal cable (only the half facing +z seen), sparse.
+    fn half_tube(r: f64, x0: f64, x1: f64, per_m: usize, noise: f64, seed: u64) -> Vec<V3> {
+        let mut rng = Rng::new(seed);
+        let n = ((x1 - x0) * per_m as f64) as usize;
+        (0..n)
+            .map(|_| {
+                let x = x0 + (x1 - x0) * rng.f64();
+                let a = std::f64::consts::PI * rng.f64();
+                let rr = r + noise * (2.0 * rng.f64() - 1.0);
+                [x, 1.0 + rr * a.cos(), 0.5 + rr * a.sin()]
+            })
+            .collect()
+    }
+
+    #[test]
+    fn grows_a_short_piece_to_the_walls_across_a_gap() {
+        let r = 0.04;
+        let mut pts = half_tube(r, 0.0, 1.6, 80, 0.002, 1);
+        pts.extend(half_tube(r, 1.9, 4.0, 80, 0.002, 2));
+        let index = SpatialIndex::new(&pts);
+        let mut cables = vec![Refined {
+            pts: (0..=10).map(|k| [1.0 + 0.03 * k as f64, 1.0, 0.5]).collect(),
+            radius: r,
+            fitted_fraction: 1.0,
+            support: 100,
+        }];
+        let contour = [[0.0, 0.0], [4.0, 0.0], [4.0, 2.0], [0.0, 2.0]];
+        let bounds = Bounds {
+            contour: &contour,
+            z_range: [0.0, 2.0],
+        };
+        grow(&mut cables, &pts, &index, &bounds, &GrowParams::default(), &Deadline::NONE).unwrap();
+        let c = &cables[0];
+        let xs: Vec<f64> = c.pts.iter().map(|p| p[0]).collect();
+        let lo = xs.iter().cloned().fold(f64::INFINITY, f64::min);
+        let hi = xs.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+        assert!(lo < 0.2 && hi > 3.8, "grown to {lo:.3}..{hi:.3}");
+        // On the axis (y = 1, z = 0.5) where measured.
+        let mut err: Vec<f64> = c
+            .pts
+            .iter()
+            .filter(|p| p[0] < 1.5 || p[0] > 2.0)
+            .map(|p| (p[1] - 1.0).hypot(p[2] - 0.5))
+            .collect();
+        err.sort_by(f64::total_cmp);
+        assert!(err[err.len() / 2] < 0.004, "median axis error {}", err[err.len() / 2]);
+        assert!(err[err.len() * 9 / 10] < 0.01, "90 % axis error {}", err[err.len() * 9 / 10]);
+    }
+
+    #[test]
+    fn does_not_grow_onto_a_neighbour_or_through_noise() {
+        let r = 0.03;
+        // The piece's own cable stops at x = 1.5; a second cable continues in line from x = 1.6, but
+        // is already a cable of its own; beyond, only scattered noise.
+        let mut pts = half_tube(r, 0.5, 1.5, 100, 0.002, 3);
+        pts.extend(half_tube(r, 1.6, 2.6, 100, 0.002, 4));
+        let mut rng = Rng::new(5);
+        for _ in 0..400 {
+            pts.push([2.7 + 1.2 * rng.f64(), 0.7 + 0.6 * rng.f64(), 0.2 + 0.6 * rng.f64()]);
+        }
+        let index = SpatialIndex::new(&pts);
+        let mut cables = vec![
+            Refined {
+                pts: (0..=10).map(|k| [0.6 + 0.05 * k as f64, 1.0, 0.5]).collect(),
+                radius: r,
+                fitted_fraction: 1.0,
+                support: 100,
+            },
+            Refined {
+                pts: (0..=20).map(|k| [1.6 + 0.05 * k as f64, 1.0, 0.5]).collect(),
+                radius: r,
+                fitted_fraction: 1.0,
+                support: 100,
+            },
+        ];
+        let contour = [[0.0, 0.0], [5.0, 0.0], [5.0, 2.0], [0.0, 2.0]];
+        let bounds = Bounds {
+            contour: &contour,
+            z_range: [0.0, 2.0],
+        };
+        grow(&mut cables, &pts, &index, &bounds, &GrowParams::default(), &Deadline::NONE).unwrap();
+        let hi0 = cables[0].pts.iter().map(|p| p[0]).fold(f64::NEG_INFINITY, f64::max);
+        assert!(hi0 < 1.6, "first cable retraced the second: up to x = {hi0:.3}");
+        let hi1 = cables[1].pts.iter().map(|p| p[0]).fold(f64::NEG_INFINITY, f64::max);
+        assert!(hi1 < 2.75, "second cable grew into noise: up to x = {hi1:.3}");
+    }
+}
