@@ -610,6 +610,18 @@ fn join_fragments(cables: Vec<refine::Refined>, opts: &CableOptions, h: f64) -> 
                     let la = sub(w, scale(ta, dot(w, ta)));
                     let lb = sub(scale(w, -1.0), scale(tb, dot(scale(w, -1.0), tb)));
                     let s_shape = norm(la) > 0.03 && norm(lb) > 0.03 && dot(la, lb) < 0.0;
+                    // Two pieces of one cable that meet or overlap a little (a growth stopped at the
+                    // other's axis): only coaxial, facing ends — side-by-side cables are offset.
+                    let facing = dot(ta, scale(tb, -1.0)).clamp(-1.0, 1.0).acos();
+                    let r_big = ra.max(rb);
+                    let coaxial = d < 0.15
+                        && facing < 30f64.to_radians()
+                        && norm(la) < 0.5 * r_big
+                        && norm(lb) < 0.5 * r_big;
+                    if coaxial {
+                        cands.push((d / long + facing, a, ea, b, eb));
+                        continue;
+                    }
                     let straight = a1 < 15f64.to_radians() && a2 < 15f64.to_radians() && !s_shape;
                     let bend = d <= short
                         && a1 < 60f64.to_radians()
@@ -673,8 +685,17 @@ fn join_fragments(cables: Vec<refine::Refined>, opts: &CableOptions, h: f64) -> 
             } else {
                 k.pts.iter().rev().copied().collect()
             };
+            let mut seq = seq;
             if let Some(&last) = pts.last() {
                 let t_prev = trace::end_tangent(&pts, false, 0.2);
+                // Overlapping pieces: the next one starts where the previous one ends.
+                let skip = seq
+                    .iter()
+                    .take_while(|q| dot(sub(**q, last), t_prev) < 0.01)
+                    .count();
+                if skip > 0 && skip + 2 <= seq.len() {
+                    seq.drain(..skip);
+                }
                 let t_in = ends[c][e].1;
                 pts.extend(trace::bridge_points(last, t_prev, seq[0], t_in, 0.02));
             }
@@ -778,5 +799,37 @@ fn finish(c: refine::Refined, ctx: &CableContext, opts: &CableOptions, z_range: 
                 direction: e.direction,
             })
             .collect(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn piece(x0: f64, x1: f64, y: f64, r: f64) -> refine::Refined {
+        let n = ((x1 - x0) / 0.02).round() as usize;
+        refine::Refined {
+            pts: (0..=n).map(|k| [x0 + (x1 - x0) * k as f64 / n as f64, y, 0.5]).collect(),
+            radius: r,
+            fitted_fraction: 1.0,
+            support: 100,
+        }
+    }
+
+    #[test]
+    fn coaxial_pieces_that_meet_or_overlap_become_one_cable() {
+        let opts = CableOptions::default();
+        // Overlapping by 5 cm, and meeting with a 4 cm gap: one cable each, ordered, no zigzag.
+        for (a1, b0) in [(1.55, 1.5), (1.5, 1.54)] {
+            let out = join_fragments(vec![piece(0.0, a1, 1.0, 0.04), piece(b0, 3.0, 1.0, 0.04)], &opts, 0.05);
+            assert_eq!(out.len(), 1, "pieces ending at {a1} and starting at {b0}");
+            let xs: Vec<f64> = out[0].pts.iter().map(|p| p[0]).collect();
+            let inc = xs.windows(2).all(|w| w[1] > w[0]);
+            let dec = xs.windows(2).all(|w| w[1] < w[0]);
+            assert!(inc || dec, "centreline doubles back: {xs:?}");
+        }
+        // Side by side (touching pair, axes 8 cm apart), ends overlapping: two cables.
+        let out = join_fragments(vec![piece(0.0, 1.55, 1.0, 0.04), piece(1.5, 3.0, 1.08, 0.04)], &opts, 0.05);
+        assert_eq!(out.len(), 2);
     }
 }
