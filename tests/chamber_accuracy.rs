@@ -105,3 +105,14 @@ fn every_kind_meets_the_targets() {
         .collect();
     assert!(failed.is_empty(), "targets missed:\n{}", failed.join("\n"));
 }
+
+/// A floor mostly hidden under cables and clutter (straight seed 25: the floor plane covers 18 % of
+/// the ceiling's plan area, below `min_plane_share`) is still the floor, not "a ceiling without a
+/// floor".
+#[test]
+fn mostly_hidden_floor_is_found() {
+    let noise = SampleOptions::default().noise;
+    let m = run(WellKind::Straight, 25, noise);
+    assert!(m.floor_error <= 0.01 && m.height_error <= 0.01, "{m:?}");
+    assert!(m.iou >= 0.99, "IoU {}", m.iou);
+}

@@ -498,12 +498,32 @@ fn floor_and_ceiling(
         }
         hi[0] - lo[0] >= 0.3 && hi[1] - lo[1] >= 0.3
     };
+    let mut sized: Vec<(usize, f64, PlaneFit)> = sized
+        .into_iter()
+        .filter(|(_, f)| extent_ok(f))
+        .map(|(cells, f)| (cells, z_of(&f), f))
+        .collect();
+    sized.sort_by(|a, b| a.1.total_cmp(&b.1));
+    let share = |c: usize| c as f64 / largest.max(1) as f64;
+    let big_enough = |c: usize| share(c) >= opts.min_plane_share;
+    // A floor mostly hidden under cables, clutter and their shadows can cover less than the share of
+    // the ceiling's area; when only one level is large, the lowest plane well below it that is still
+    // half a square metre (50 cells) and half the share counts as the floor.
+    let levels = sized.iter().filter(|p| big_enough(p.0)).map(|p| p.1);
+    let (lo, hi) = levels.fold((f64::INFINITY, f64::NEG_INFINITY), |a, z| (a.0.min(z), a.1.max(z)));
+    let hidden_floor = (hi - lo < opts.min_height)
+        .then(|| {
+            sized.iter().position(|p| {
+                p.1 < hi - opts.min_height && p.0 >= 50 && share(p.0) >= 0.5 * opts.min_plane_share
+            })
+        })
+        .flatten();
     let mut big: Vec<(f64, PlaneFit)> = sized
         .into_iter()
-        .filter(|(cells, f)| *cells as f64 >= opts.min_plane_share * largest as f64 && extent_ok(f))
-        .map(|(_, f)| (z_of(&f), f))
+        .enumerate()
+        .filter(|(k, p)| big_enough(p.0) || Some(*k) == hidden_floor)
+        .map(|(_, p)| (p.1, p.2))
         .collect();
-    big.sort_by(|a, b| a.0.total_cmp(&b.0));
     if big.is_empty() {
         return Err(Error::stage(
             STAGE,
