@@ -564,6 +564,44 @@ fn sample_network_real_pipeline() {
             "  false links {:?} at confidence {:.2?}",
             o.false_links, o.false_confidence
         );
+        // Why each missed true link was missed: its ports (as the pipeline found them) and the
+        // duct-line angles, height step and radii the matcher gates on.
+        let mut by_true: BTreeMap<String, Vec<&wellbim::db::assets::PortAsset>> = BTreeMap::new();
+        for p in &a.ports {
+            if let Some(t) = rename.get(&p.id) {
+                by_true.entry(t.clone()).or_default().push(p);
+            }
+        }
+        for (x, y) in &o.missed {
+            let (Some(px), Some(py)) = (by_true.get(x), by_true.get(y)) else {
+                println!(
+                    "  missed {x} - {y}: port missing ({} / {})",
+                    by_true.get(x).map_or(0, |v| v.len()),
+                    by_true.get(y).map_or(0, |v| v.len())
+                );
+                continue;
+            };
+            for p in px {
+                for q in py {
+                    let d = [q.position[0] - p.position[0], q.position[1] - p.position[1]];
+                    let l = d[0].hypot(d[1]);
+                    let ang = |v: [f64; 3], s: f64| {
+                        let h = v[0].hypot(v[1]).max(1e-12);
+                        ((v[0] * d[0] + v[1] * d[1]) * s / (h * l)).clamp(-1.0, 1.0).acos().to_degrees()
+                    };
+                    println!(
+                        "  missed {} - {}: {l:.1} m, angles {:.1} / {:.1} deg, dh {:.2} m, r {:.3} / {:.3}",
+                        p.id,
+                        q.id,
+                        ang(p.direction, 1.0),
+                        ang(q.direction, -1.0),
+                        q.position[2] - p.position[2],
+                        p.radius,
+                        q.radius
+                    );
+                }
+            }
+        }
     }
 }
 
