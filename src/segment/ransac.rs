@@ -149,16 +149,22 @@ pub fn fit_plane(
             hyps.push(pl);
         }
     }
+    // The evaluation subset gathered once into contiguous arrays: every hypothesis scans it, and
+    // scattered reads through `eval` indices cost more than the arithmetic.
+    let eval_pts: Vec<[f64; 3]> = eval.iter().map(|&i| points[i]).collect();
+    let eval_normals: Option<Vec<[f64; 3]>> = normals.map(|ns| eval.iter().map(|&i| ns[i].normal).collect());
     let scored: Vec<(usize, usize)> = hyps
         .par_iter()
         .enumerate()
         .map(|(h, pl)| {
-            let c = eval
-                .iter()
-                .filter(|&&i| {
-                    pl.signed_distance(&points[i]).abs() <= t && normal_ok(normals, i, pl.normal, cos_min)
-                })
-                .count();
+            let c = match &eval_normals {
+                Some(ns) => eval_pts
+                    .iter()
+                    .zip(ns)
+                    .filter(|(p, n)| pl.signed_distance(p).abs() <= t && dot(**n, pl.normal).abs() >= cos_min)
+                    .count(),
+                None => eval_pts.iter().filter(|p| pl.signed_distance(p).abs() <= t).count(),
+            };
             (c, h)
         })
         .collect();
