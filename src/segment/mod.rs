@@ -9,7 +9,7 @@
 
 mod circle;
 pub mod footprint;
-mod linalg;
+pub(crate) mod linalg;
 mod normals;
 mod pca;
 mod ransac;

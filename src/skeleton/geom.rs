@@ -66,22 +66,46 @@ pub fn basis(d: V3) -> (V3, V3) {
 }
 
 /// Eigen-decomposition of a symmetric 3×3 matrix (given as its 6 upper entries
-/// `[xx, xy, xz, yy, yz, zz]`): eigenvalues descending with their unit eigenvectors.
+/// `[xx, xy, xz, yy, yz, zz]`): eigenvalues descending with their unit eigenvectors (orthonormal).
+///
+/// Closed form, about 5× cheaper than an iterative solver (it runs per seed and per L1 sample and
+/// iteration): eigenvalues by the trigonometric method, the eigenvector of the eigenvalue farther
+/// from the other two from rows of M − λI, the other two by the exact 2×2 problem in the plane
+/// normal to it (stable when those two eigenvalues are close, as across a tube).
 pub fn sym_eigen(m: [f64; 6]) -> ([f64; 3], [V3; 3]) {
-    let mat = nalgebra::Matrix3::new(m[0], m[1], m[2], m[1], m[3], m[4], m[2], m[4], m[5]);
-    let e = nalgebra::SymmetricEigen::new(mat);
-    let mut order = [0usize, 1, 2];
-    order.sort_by(|&a, &b| e.eigenvalues[b].total_cmp(&e.eigenvalues[a]));
-    let vals = [
-        e.eigenvalues[order[0]],
-        e.eigenvalues[order[1]],
-        e.eigenvalues[order[2]],
-    ];
-    let col = |k: usize| -> V3 {
-        let c = e.eigenvectors.column(k);
-        [c[0], c[1], c[2]]
+    const AXES: [V3; 3] = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+    let s = m.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    if !(s > 0.0 && s.is_finite()) {
+        return ([0.0; 3], AXES);
+    }
+    let a = m.map(|v| v / s);
+    let l = crate::segment::linalg::eigenvalues(&a);
+    let (gap_lo, gap_hi) = (l[1] - l[0], l[2] - l[1]);
+    if gap_lo.max(gap_hi) < 1e-12 {
+        return ([l[2] * s, l[1] * s, l[0] * s], AXES);
+    }
+    let mv = |x: V3| -> V3 {
+        [
+            a[0] * x[0] + a[1] * x[1] + a[2] * x[2],
+            a[1] * x[0] + a[3] * x[1] + a[4] * x[2],
+            a[2] * x[0] + a[4] * x[1] + a[5] * x[2],
+        ]
     };
-    (vals, [col(order[0]), col(order[1]), col(order[2])])
+    let lone = if gap_hi >= gap_lo { l[2] } else { l[0] };
+    let e = crate::segment::linalg::eigenvector(&a, lone);
+    let (u, v) = basis(e);
+    let (mu, mvv) = (mv(u), mv(v));
+    let (auu, auv, avv) = (dot(u, mu), dot(u, mvv), dot(v, mvv));
+    let theta = 0.5 * (2.0 * auv).atan2(auu - avv);
+    let (sn, cs) = theta.sin_cos();
+    let p = add(scale(u, cs), scale(v, sn));
+    let q = sub(scale(v, cs), scale(u, sn));
+    let mut pairs = [(dot(e, mv(e)), e), (dot(p, mv(p)), p), (dot(q, mv(q)), q)];
+    pairs.sort_by(|x, y| y.0.total_cmp(&x.0));
+    (
+        [pairs[0].0 * s, pairs[1].0 * s, pairs[2].0 * s],
+        [pairs[0].1, pairs[1].1, pairs[2].1],
+    )
 }
 
 /// Accumulates a (weighted) covariance matrix.
@@ -352,6 +376,48 @@ mod tests {
         assert!(rms < 1e-9 && (c.r - 0.04).abs() < 1e-9 && (c.c[0] - 0.3).abs() < 1e-9);
         let (c2, _, _) = fit_circle_geometric(&pts, init, 0.05, Some(0.04), 30).unwrap();
         assert!((c2.c[1] + 0.2).abs() < 1e-9);
+    }
+
+    #[test]
+    fn closed_form_eigen_matches_an_iterative_solver() {
+        let mut rng = crate::rng::Rng::new(7);
+        for case in 0..2000 {
+            // Random rotations of diag(l1, l2, l3), including (near) repeated eigenvalues.
+            let mut l = [rng.f64(), rng.f64(), rng.f64()];
+            if case % 3 == 1 {
+                l[1] = l[0] * (1.0 + 1e-7 * rng.f64());
+            }
+            if case % 5 == 2 {
+                l[2] = 0.0;
+            }
+            let ax = unit([rng.normal(), rng.normal(), rng.normal()]).unwrap();
+            let (u, v) = basis(ax);
+            let r = [ax, u, v];
+            let mut m = [0.0; 6];
+            let idx = [(0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2)];
+            for (k, &(i, j)) in idx.iter().enumerate() {
+                m[k] = (0..3).map(|t| l[t] * r[t][i] * r[t][j]).sum::<f64>() * 1e-3;
+            }
+            let (vals, vecs) = sym_eigen(m);
+            let mat = nalgebra::Matrix3::new(m[0], m[1], m[2], m[1], m[3], m[4], m[2], m[4], m[5]);
+            let mut want: Vec<f64> = nalgebra::SymmetricEigen::new(mat).eigenvalues.iter().copied().collect();
+            want.sort_by(|a, b| b.total_cmp(a));
+            for k in 0..3 {
+                assert!((vals[k] - want[k]).abs() < 1e-12, "case {case}: {vals:?} vs {want:?}");
+                assert!((norm(vecs[k]) - 1.0).abs() < 1e-9);
+                let x = vecs[k];
+                let mx = [
+                    m[0] * x[0] + m[1] * x[1] + m[2] * x[2],
+                    m[1] * x[0] + m[3] * x[1] + m[4] * x[2],
+                    m[2] * x[0] + m[4] * x[1] + m[5] * x[2],
+                ];
+                let res = norm(sub(mx, scale(x, vals[k])));
+                assert!(res < 1e-9, "case {case} vector {k}: residual {res}");
+                for j in 0..k {
+                    assert!(dot(vecs[j], vecs[k]).abs() < 1e-9);
+                }
+            }
+        }
     }
 
     #[test]
