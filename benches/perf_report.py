@@ -213,8 +213,8 @@ def main():
     p("  only. Open3D scores every hypothesis on every remaining point.")
     p("- Readers stream into the columnar cloud (PLY binary: one pass over the bytes into the position")
     p("  column and the attribute columns, no per-point records).")
-    p("- Not mine to speed up here: the cables stage (`src/skeleton`, issue 5) is most of a 60k run and")
-    p("  a large part of a 10M run; `reconstruct --no-cables` rows show the rest.")
+    p("- Where the time goes: the cables stage (`src/skeleton`, issue 4) is about 40 % of a 60k run")
+    p("  and 15 % of a 10M run (compare the `--no-cables` rows); its per-seed circle fits are the largest part.")
     p("")
     print("\n".join(out))
 
