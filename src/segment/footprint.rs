@@ -13,6 +13,7 @@
 //! 1-D passes of lower envelopes of parabolas), so dilation and erosion are by discs.
 
 use crate::cloud::grid_cell;
+use rayon::prelude::*;
 
 /// Parameters of [`footprint`].
 #[derive(Debug, Clone, PartialEq)]
@@ -134,24 +135,29 @@ fn dt1(f: &[f64], d: &mut [f64], v: &mut [usize], z: &mut [f64]) {
 
 /// Squared Euclidean distance (in cells) from every cell to the nearest `seed` cell.
 fn edt(seed: &[bool], nx: usize, ny: usize) -> Vec<f64> {
-    let m = nx.max(ny);
-    let (mut f, mut d) = (vec![0.0; m], vec![0.0; m]);
-    let (mut v, mut z) = (vec![0usize; m], vec![0.0; m + 1]);
-    let mut g = vec![0.0; nx * ny];
+    // Rows, then columns (on the transposed grid, so both passes read and write contiguous rows);
+    // every row is independent, so both passes run in parallel.
+    let pass = |input: &[f64], w: usize, out: &mut [f64]| {
+        out.par_chunks_mut(w).zip(input.par_chunks(w)).for_each_init(
+            || (vec![0usize; w], vec![0.0; w + 1]),
+            |(v, z): &mut (Vec<usize>, Vec<f64>), (d, f): (&mut [f64], &[f64])| dt1(f, d, v, z),
+        );
+    };
+    let f: Vec<f64> = seed.iter().map(|&s| if s { 0.0 } else { BIG }).collect();
+    let mut rows = vec![0.0; nx * ny];
+    pass(&f, nx, &mut rows);
+    let mut t = vec![0.0; nx * ny];
     for iy in 0..ny {
         for ix in 0..nx {
-            f[ix] = if seed[iy * nx + ix] { 0.0 } else { BIG };
+            t[ix * ny + iy] = rows[iy * nx + ix];
         }
-        dt1(&f[..nx], &mut d[..nx], &mut v, &mut z);
-        g[iy * nx..(iy + 1) * nx].copy_from_slice(&d[..nx]);
     }
+    let mut cols = vec![0.0; nx * ny];
+    pass(&t, ny, &mut cols);
+    let mut g = rows;
     for ix in 0..nx {
         for iy in 0..ny {
-            f[iy] = g[iy * nx + ix];
-        }
-        dt1(&f[..ny], &mut d[..ny], &mut v, &mut z);
-        for iy in 0..ny {
-            g[iy * nx + ix] = d[iy];
+            g[iy * nx + ix] = cols[ix * ny + iy];
         }
     }
     g

@@ -93,9 +93,10 @@ pub fn kth_neighbour_distance(points: &[V3], index: &SpatialIndex, k: usize) -> 
         return 0.0;
     }
     let step = (points.len() / 2000).max(1);
-    let mut d: Vec<f64> = (0..points.len())
-        .step_by(step)
-        .filter_map(|i| index.nearest(&points[i], k + 1).last().map(|n| n.1))
+    let picks: Vec<usize> = (0..points.len()).step_by(step).collect();
+    let mut d: Vec<f64> = picks
+        .par_iter()
+        .filter_map(|&i| index.nearest(&points[i], k + 1).last().map(|n| n.1))
         .collect();
     if d.is_empty() {
         return 0.0;
