@@ -469,29 +469,43 @@ pub fn reconstruct_file_detailed(
     opts: &ReconstructOptions,
     progress: &Progress,
 ) -> Result<Detailed> {
-    let t0 = Instant::now();
-    let bar = progress.stage("read", 0);
-    let read_opts = io::ReadOptions {
-        max_points: opts.max_points,
-        ..Default::default()
-    };
-    let scan = io::read(path, &read_opts)?;
-    let read_ms = t0.elapsed().as_secs_f64() * 1e3;
-    drop(bar);
-    let sha256 = sha256_file(path)?;
-    let source = Source {
-        path: path.display().to_string(),
-        points: scan.cloud.len(),
-        sha256,
-    };
-    let mut d = reconstruct_detailed(&scan.cloud, source, opts, progress).map_err(|e| e.with_path(path))?;
+    // The fingerprint is hashed on its own thread while the scan is read and reconstructed (one
+    // sequential pass over the file that would otherwise add to the wall time).
+    let (sha256, result) = std::thread::scope(|scope| {
+        let hasher = scope.spawn(|| sha256_file(path));
+        let result = (|| {
+            let t0 = Instant::now();
+            let bar = progress.stage("read", 0);
+            let read_opts = io::ReadOptions {
+                max_points: opts.max_points,
+                ..Default::default()
+            };
+            let scan = io::read(path, &read_opts)?;
+            let read_ms = t0.elapsed().as_secs_f64() * 1e3;
+            drop(bar);
+            let source = Source {
+                path: path.display().to_string(),
+                points: scan.cloud.len(),
+                sha256: String::new(),
+            };
+            let d = reconstruct_detailed(&scan.cloud, source, opts, progress).map_err(|e| e.with_path(path))?;
+            Ok::<_, Error>((d, read_ms, scan.cloud.len()))
+        })();
+        let sha256 = hasher
+            .join()
+            .unwrap_or_else(|_| Err(Error::Invalid(format!("{}: hashing the file failed", path.display()))));
+        (sha256, result)
+    });
+    let (mut d, read_ms, n) = result?;
+    d.reconstruction.source.sha256 = sha256?;
+    let scan_len = n;
     d.reconstruction.stages.insert(
         0,
         StageTiming {
             name: "read".into(),
             ms: read_ms,
-            points_in: scan.cloud.len(),
-            points_out: scan.cloud.len(),
+            points_in: scan_len,
+            points_out: scan_len,
         },
     );
     Ok(d)
