@@ -184,31 +184,46 @@ pub fn fit_circle_geometric(
     }
     for _ in 0..iters {
         // Normal equations for (cx, cy, r): residual e = |p - c| - r, J = [-(p-c)/|p-c|, -1].
-        let mut a = [[0.0f64; 3]; 3];
-        let mut b = [0.0f64; 3];
+        // Points outside the band r ± clip have weight 0: rejected on the squared distance,
+        // before the square root.
+        let (lo2, hi2) = if c.r > clip {
+            ((c.r - clip).powi(2), (c.r + clip).powi(2))
+        } else {
+            (0.0, (c.r + clip).powi(2))
+        };
+        let (mut axx, mut axy, mut axr, mut ayy, mut ayr, mut arr) = (0.0f64, 0.0, 0.0, 0.0, 0.0, 0.0);
+        let (mut bx, mut by, mut br) = (0.0f64, 0.0, 0.0);
+        let inv_clip = 1.0 / clip;
         let mut n = 0usize;
         for p in pts {
             let dx = p[0] - c.c[0];
             let dy = p[1] - c.c[1];
-            let d = (dx * dx + dy * dy).sqrt();
-            if d < 1e-9 {
+            let d2 = dx * dx + dy * dy;
+            if d2 <= lo2 || d2 >= hi2 || d2 < 1e-18 {
                 continue;
             }
+            let d = d2.sqrt();
             let e = d - c.r;
-            let u = e / clip;
+            let u = e * inv_clip;
             if u.abs() >= 1.0 {
                 continue;
             }
             let w = (1.0 - u * u).powi(2);
-            let j = [-dx / d, -dy / d, -1.0];
-            for r in 0..3 {
-                for s in 0..3 {
-                    a[r][s] += w * j[r] * j[s];
-                }
-                b[r] -= w * j[r] * e;
-            }
+            let inv_d = 1.0 / d;
+            let (jx, jy) = (-dx * inv_d, -dy * inv_d);
+            axx += w * jx * jx;
+            axy += w * jx * jy;
+            axr -= w * jx;
+            ayy += w * jy * jy;
+            ayr -= w * jy;
+            arr += w;
+            bx -= w * jx * e;
+            by -= w * jy * e;
+            br += w * e;
             n += 1;
         }
+        let a = [[axx, axy, axr], [axy, ayy, ayr], [axr, ayr, arr]];
+        let b = [bx, by, br];
         if n < 3 {
             return None;
         }
