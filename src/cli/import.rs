@@ -158,6 +158,7 @@ fn read_reconstruction(p: &Path) -> wellbim::Result<Reconstruction> {
 /// given), or run the pipeline on the scan.
 fn reconstruct(
     p: &Path,
+    sha256: &str,
     opts: &wellbim::pipeline::ReconstructOptions,
     progress: &wellbim::Progress,
 ) -> wellbim::Result<Reconstruction> {
@@ -168,7 +169,7 @@ fn reconstruct(
         }
         return Ok(r);
     }
-    wellbim::pipeline::reconstruct_file(p, opts, progress)
+    wellbim::pipeline::reconstruct_file_hashed(p, sha256, opts, progress)
 }
 
 pub fn run(args: ImportArgs, out: &Output) -> Result<()> {
@@ -302,8 +303,10 @@ pub fn run(args: ImportArgs, out: &Output) -> Result<()> {
             }
         }
     }
-    for j in &mut jobs {
-        j.sha256 = scan_sha256(&j.scan)?;
+    // Fingerprints of all scans, in parallel (reconstruction below reuses them).
+    let hashes: Vec<wellbim::Result<String>> = jobs.par_iter().map(|j| scan_sha256(&j.scan)).collect();
+    for (j, h) in jobs.iter_mut().zip(hashes) {
+        j.sha256 = h?;
     }
     // 2. The database (refuses non-GeoPackages and newer schemas without touching them).
     let mut db = Database::open(&args.db)?;
@@ -365,7 +368,7 @@ pub fn run(args: ImportArgs, out: &Output) -> Result<()> {
         let progress_ref = &progress;
         s.spawn(move || {
             todo_ref.par_iter().enumerate().for_each_with(tx, |tx, (k, j)| {
-                let r = reconstruct(&j.scan, opts, progress_ref);
+                let r = reconstruct(&j.scan, &j.sha256, opts, progress_ref);
                 let _ = tx.send((k, r));
             });
         });

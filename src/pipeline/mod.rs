@@ -463,16 +463,39 @@ pub fn reconstruct_file(
     reconstruct_file_detailed(path, opts, progress).map(|d| d.reconstruction)
 }
 
+/// [`reconstruct_file`] for a file whose sha256 the caller has already computed (an importer
+/// fingerprints every scan before it decides what to reconstruct): the file is not hashed again.
+pub fn reconstruct_file_hashed(
+    path: &Path,
+    sha256: &str,
+    opts: &ReconstructOptions,
+    progress: &Progress,
+) -> Result<Reconstruction> {
+    reconstruct_file_inner(path, Some(sha256), opts, progress).map(|d| d.reconstruction)
+}
+
 /// [`reconstruct_file`] keeping the intermediate results.
 pub fn reconstruct_file_detailed(
     path: &Path,
     opts: &ReconstructOptions,
     progress: &Progress,
 ) -> Result<Detailed> {
+    reconstruct_file_inner(path, None, opts, progress)
+}
+
+fn reconstruct_file_inner(
+    path: &Path,
+    known_sha256: Option<&str>,
+    opts: &ReconstructOptions,
+    progress: &Progress,
+) -> Result<Detailed> {
     // The fingerprint is hashed on its own thread while the scan is read and reconstructed (one
     // sequential pass over the file that would otherwise add to the wall time).
     let (sha256, result) = std::thread::scope(|scope| {
-        let hasher = scope.spawn(|| sha256_file(path));
+        let hasher = scope.spawn(|| match known_sha256 {
+            Some(h) => Ok(h.to_string()),
+            None => sha256_file(path),
+        });
         let result = (|| {
             let t0 = Instant::now();
             let bar = progress.stage("read", 0);
