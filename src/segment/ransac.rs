@@ -153,20 +153,42 @@ pub fn fit_plane(
     // scattered reads through `eval` indices cost more than the arithmetic.
     let eval_pts: Vec<[f64; 3]> = eval.iter().map(|&i| points[i]).collect();
     let eval_normals: Option<Vec<[f64; 3]>> = normals.map(|ns| eval.iter().map(|&i| ns[i].normal).collect());
-    let scored: Vec<(usize, usize)> = hyps
+    let count = |pl: &Plane, pts: &[[f64; 3]], ns: &Option<Vec<[f64; 3]>>| -> usize {
+        match ns {
+            Some(ns) => pts
+                .iter()
+                .zip(ns)
+                .filter(|(p, n)| pl.signed_distance(p).abs() <= t && dot(**n, pl.normal).abs() >= cos_min)
+                .count(),
+            None => pts.iter().filter(|p| pl.signed_distance(p).abs() <= t).count(),
+        }
+    };
+    // Preemptive scoring: every hypothesis is counted on PREVIEW evaluation points spread evenly
+    // through the subset, and only the best tenth on all of them. The count on 500 points has a
+    // sampling error of about ±11, far below the gap between a chamber's planes and a wrong
+    // hypothesis.
+    const PREVIEW: usize = 500;
+    let finalists: Vec<usize> = if eval_pts.len() > 2 * PREVIEW && hyps.len() > 20 {
+        let stride = eval_pts.len() / PREVIEW;
+        let pv_pts: Vec<[f64; 3]> = eval_pts.iter().step_by(stride).copied().collect();
+        let pv_ns: Option<Vec<[f64; 3]>> =
+            eval_normals.as_ref().map(|ns| ns.iter().step_by(stride).copied().collect());
+        let mut pre: Vec<(usize, usize)> = hyps
+            .par_iter()
+            .enumerate()
+            .map(|(h, pl)| (count(pl, &pv_pts, &pv_ns), h))
+            .collect();
+        pre.sort_by(|a, b| b.0.cmp(&a.0).then(a.1.cmp(&b.1)));
+        let keep = (hyps.len() / 10).max(10);
+        let mut f: Vec<usize> = pre[..keep.min(pre.len())].iter().map(|x| x.1).collect();
+        f.sort_unstable();
+        f
+    } else {
+        (0..hyps.len()).collect()
+    };
+    let scored: Vec<(usize, usize)> = finalists
         .par_iter()
-        .enumerate()
-        .map(|(h, pl)| {
-            let c = match &eval_normals {
-                Some(ns) => eval_pts
-                    .iter()
-                    .zip(ns)
-                    .filter(|(p, n)| pl.signed_distance(p).abs() <= t && dot(**n, pl.normal).abs() >= cos_min)
-                    .count(),
-                None => eval_pts.iter().filter(|p| pl.signed_distance(p).abs() <= t).count(),
-            };
-            (c, h)
-        })
+        .map(|&h| (count(&hyps[h], &eval_pts, &eval_normals), h))
         .collect();
     // Highest count; the earliest hypothesis on ties.
     let &(best_count, best_h) = scored.iter().max_by(|a, b| a.0.cmp(&b.0).then(b.1.cmp(&a.1)))?;
