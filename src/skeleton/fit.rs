@@ -213,7 +213,8 @@ fn fit_seed(pts: &[V3], index: &SpatialIndex, s: usize, fp: &FitParams) -> Optio
         .iter()
         .filter(|&&j| {
             let w = sub(pts[j], ps);
-            (dot(w, u) - c.c[0]).hypot(dot(w, v) - c.c[1]) < 0.6 * c.r
+            let (a, b) = (dot(w, u) - c.c[0], dot(w, v) - c.c[1]);
+            a * a + b * b < 0.36 * c.r * c.r
         })
         .count();
     if 5 * inside > n_in {

@@ -149,7 +149,7 @@ fn fit_seed(
     let mut angles = Vec::with_capacity(q.len());
     let mut normal_angles = Vec::with_capacity(q.len());
     for (w, &j) in q.iter().zip(&nb) {
-        if ((w[0] - c.c[0]).hypot(w[1] - c.c[1]) - c.r).abs() >= clip2 {
+        if (((w[0] - c.c[0]).powi(2) + (w[1] - c.c[1]).powi(2)).sqrt() - c.r).abs() >= clip2 {
             continue;
         }
         angles.push((w[1] - c.c[1]).atan2(w[0] - c.c[0]));

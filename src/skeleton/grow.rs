@@ -156,7 +156,7 @@ fn slab_fit(
             continue;
         }
         let x = [dot(d, u), dot(d, v)];
-        if x[0].hypot(x[1]) > r + band {
+        if x[0] * x[0] + x[1] * x[1] > (r + band) * (r + band) {
             continue;
         }
         if claims.taken(pts[i], me, gp.eps) {
@@ -180,7 +180,7 @@ fn slab_fit(
     for (x, a) in q.iter().zip(&along) {
         let dx = x[0] - c.c[0];
         let dy = x[1] - c.c[1];
-        let e = dx.hypot(dy) - r;
+        let e = (dx * dx + dy * dy).sqrt() - r;
         if e.abs() < clip {
             ang.push(dy.atan2(dx));
             a_sum += a;

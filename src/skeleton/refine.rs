@@ -218,7 +218,7 @@ fn refine_one(w: &Work, per_v: &[Vec<usize>], pts: &[V3], rp: &RefineParams) -> 
     let good_arc = |q: &[[f64; 2]], c: &Circle, cl: f64| {
         let mut ang: Vec<f64> = q
             .iter()
-            .filter(|p| ((p[0] - c.c[0]).hypot(p[1] - c.c[1]) - c.r).abs() < cl)
+            .filter(|p| (((p[0] - c.c[0]).powi(2) + (p[1] - c.c[1]).powi(2)).sqrt() - c.r).abs() < cl)
             .map(|p| (p[1] - c.c[1]).atan2(p[0] - c.c[0]))
             .collect();
         let (span, hole) = arc_stats(&mut ang);
