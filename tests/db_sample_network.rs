@@ -587,7 +587,10 @@ fn sample_network_real_pipeline() {
                     let l = d[0].hypot(d[1]);
                     let ang = |v: [f64; 3], s: f64| {
                         let h = v[0].hypot(v[1]).max(1e-12);
-                        ((v[0] * d[0] + v[1] * d[1]) * s / (h * l)).clamp(-1.0, 1.0).acos().to_degrees()
+                        ((v[0] * d[0] + v[1] * d[1]) * s / (h * l))
+                            .clamp(-1.0, 1.0)
+                            .acos()
+                            .to_degrees()
                     };
                     println!(
                         "  missed {} - {}: {l:.1} m, angles {:.1} / {:.1} deg, dh {:.2} m, r {:.3} / {:.3}",

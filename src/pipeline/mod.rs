@@ -511,12 +511,16 @@ fn reconstruct_file_inner(
                 points: scan.cloud.len(),
                 sha256: String::new(),
             };
-            let d = reconstruct_detailed(&scan.cloud, source, opts, progress).map_err(|e| e.with_path(path))?;
+            let d =
+                reconstruct_detailed(&scan.cloud, source, opts, progress).map_err(|e| e.with_path(path))?;
             Ok::<_, Error>((d, read_ms, scan.cloud.len()))
         })();
-        let sha256 = hasher
-            .join()
-            .unwrap_or_else(|_| Err(Error::Invalid(format!("{}: hashing the file failed", path.display()))));
+        let sha256 = hasher.join().unwrap_or_else(|_| {
+            Err(Error::Invalid(format!(
+                "{}: hashing the file failed",
+                path.display()
+            )))
+        });
         (sha256, result)
     });
     let (mut d, read_ms, n) = result?;

@@ -510,7 +510,9 @@ fn floor_and_ceiling(
     // the ceiling's area; when only one level is large, the lowest plane well below it that is still
     // half a square metre (50 cells) and half the share counts as the floor.
     let levels = sized.iter().filter(|p| big_enough(p.0)).map(|p| p.1);
-    let (lo, hi) = levels.fold((f64::INFINITY, f64::NEG_INFINITY), |a, z| (a.0.min(z), a.1.max(z)));
+    let (lo, hi) = levels.fold((f64::INFINITY, f64::NEG_INFINITY), |a, z| {
+        (a.0.min(z), a.1.max(z))
+    });
     let hidden_floor = (hi - lo < opts.min_height)
         .then(|| {
             sized.iter().position(|p| {

@@ -171,8 +171,9 @@ pub fn fit_plane(
     let finalists: Vec<usize> = if eval_pts.len() > 2 * PREVIEW && hyps.len() > 20 {
         let stride = eval_pts.len() / PREVIEW;
         let pv_pts: Vec<[f64; 3]> = eval_pts.iter().step_by(stride).copied().collect();
-        let pv_ns: Option<Vec<[f64; 3]>> =
-            eval_normals.as_ref().map(|ns| ns.iter().step_by(stride).copied().collect());
+        let pv_ns: Option<Vec<[f64; 3]>> = eval_normals
+            .as_ref()
+            .map(|ns| ns.iter().step_by(stride).copied().collect());
         let mut pre: Vec<(usize, usize)> = hyps
             .par_iter()
             .enumerate()

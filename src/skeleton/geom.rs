@@ -415,10 +415,17 @@ mod tests {
             }
             let (vals, vecs) = sym_eigen(m);
             let mat = nalgebra::Matrix3::new(m[0], m[1], m[2], m[1], m[3], m[4], m[2], m[4], m[5]);
-            let mut want: Vec<f64> = nalgebra::SymmetricEigen::new(mat).eigenvalues.iter().copied().collect();
+            let mut want: Vec<f64> = nalgebra::SymmetricEigen::new(mat)
+                .eigenvalues
+                .iter()
+                .copied()
+                .collect();
             want.sort_by(|a, b| b.total_cmp(a));
             for k in 0..3 {
-                assert!((vals[k] - want[k]).abs() < 1e-12, "case {case}: {vals:?} vs {want:?}");
+                assert!(
+                    (vals[k] - want[k]).abs() < 1e-12,
+                    "case {case}: {vals:?} vs {want:?}"
+                );
                 assert!((norm(vecs[k]) - 1.0).abs() < 1e-9);
                 let x = vecs[k];
                 let mx = [

@@ -193,7 +193,10 @@ fn slab_fit(
         return None;
     }
     let a_mean = a_sum / ang.len().max(1) as f64;
-    Some((add(add(o, scale(t, a_mean)), add(scale(u, c.c[0]), scale(v, c.c[1]))), n_in))
+    Some((
+        add(add(o, scale(t, a_mean)), add(scale(u, c.c[0]), scale(v, c.c[1]))),
+        n_in,
+    ))
 }
 
 /// Tracks one end (the last vertex of `path`) forward; returns the vertices to append (bridges
@@ -338,7 +341,15 @@ mod tests {
             contour: &contour,
             z_range: [0.0, 2.0],
         };
-        grow(&mut cables, &pts, &index, &bounds, &GrowParams::default(), &Deadline::NONE).unwrap();
+        grow(
+            &mut cables,
+            &pts,
+            &index,
+            &bounds,
+            &GrowParams::default(),
+            &Deadline::NONE,
+        )
+        .unwrap();
         let c = &cables[0];
         let xs: Vec<f64> = c.pts.iter().map(|p| p[0]).collect();
         let lo = xs.iter().cloned().fold(f64::INFINITY, f64::min);
@@ -352,8 +363,16 @@ mod tests {
             .map(|p| (p[1] - 1.0).hypot(p[2] - 0.5))
             .collect();
         err.sort_by(f64::total_cmp);
-        assert!(err[err.len() / 2] < 0.004, "median axis error {}", err[err.len() / 2]);
-        assert!(err[err.len() * 9 / 10] < 0.01, "90 % axis error {}", err[err.len() * 9 / 10]);
+        assert!(
+            err[err.len() / 2] < 0.004,
+            "median axis error {}",
+            err[err.len() / 2]
+        );
+        assert!(
+            err[err.len() * 9 / 10] < 0.01,
+            "90 % axis error {}",
+            err[err.len() * 9 / 10]
+        );
     }
 
     #[test]
@@ -365,7 +384,11 @@ mod tests {
         pts.extend(half_tube(r, 1.6, 2.6, 100, 0.002, 4));
         let mut rng = Rng::new(5);
         for _ in 0..400 {
-            pts.push([2.7 + 1.2 * rng.f64(), 0.7 + 0.6 * rng.f64(), 0.2 + 0.6 * rng.f64()]);
+            pts.push([
+                2.7 + 1.2 * rng.f64(),
+                0.7 + 0.6 * rng.f64(),
+                0.2 + 0.6 * rng.f64(),
+            ]);
         }
         let index = SpatialIndex::new(&pts);
         let mut cables = vec![
@@ -387,10 +410,26 @@ mod tests {
             contour: &contour,
             z_range: [0.0, 2.0],
         };
-        grow(&mut cables, &pts, &index, &bounds, &GrowParams::default(), &Deadline::NONE).unwrap();
-        let hi0 = cables[0].pts.iter().map(|p| p[0]).fold(f64::NEG_INFINITY, f64::max);
+        grow(
+            &mut cables,
+            &pts,
+            &index,
+            &bounds,
+            &GrowParams::default(),
+            &Deadline::NONE,
+        )
+        .unwrap();
+        let hi0 = cables[0]
+            .pts
+            .iter()
+            .map(|p| p[0])
+            .fold(f64::NEG_INFINITY, f64::max);
         assert!(hi0 < 1.6, "first cable retraced the second: up to x = {hi0:.3}");
-        let hi1 = cables[1].pts.iter().map(|p| p[0]).fold(f64::NEG_INFINITY, f64::max);
+        let hi1 = cables[1]
+            .pts
+            .iter()
+            .map(|p| p[0])
+            .fold(f64::NEG_INFINITY, f64::max);
         assert!(hi1 < 2.75, "second cable grew into noise: up to x = {hi1:.3}");
     }
 }

@@ -809,7 +809,9 @@ mod tests {
     fn piece(x0: f64, x1: f64, y: f64, r: f64) -> refine::Refined {
         let n = ((x1 - x0) / 0.02).round() as usize;
         refine::Refined {
-            pts: (0..=n).map(|k| [x0 + (x1 - x0) * k as f64 / n as f64, y, 0.5]).collect(),
+            pts: (0..=n)
+                .map(|k| [x0 + (x1 - x0) * k as f64 / n as f64, y, 0.5])
+                .collect(),
             radius: r,
             fitted_fraction: 1.0,
             support: 100,
@@ -821,7 +823,11 @@ mod tests {
         let opts = CableOptions::default();
         // Overlapping by 5 cm, and meeting with a 4 cm gap: one cable each, ordered, no zigzag.
         for (a1, b0) in [(1.55, 1.5), (1.5, 1.54)] {
-            let out = join_fragments(vec![piece(0.0, a1, 1.0, 0.04), piece(b0, 3.0, 1.0, 0.04)], &opts, 0.05);
+            let out = join_fragments(
+                vec![piece(0.0, a1, 1.0, 0.04), piece(b0, 3.0, 1.0, 0.04)],
+                &opts,
+                0.05,
+            );
             assert_eq!(out.len(), 1, "pieces ending at {a1} and starting at {b0}");
             let xs: Vec<f64> = out[0].pts.iter().map(|p| p[0]).collect();
             let inc = xs.windows(2).all(|w| w[1] > w[0]);
@@ -829,7 +835,11 @@ mod tests {
             assert!(inc || dec, "centreline doubles back: {xs:?}");
         }
         // Side by side (touching pair, axes 8 cm apart), ends overlapping: two cables.
-        let out = join_fragments(vec![piece(0.0, 1.55, 1.0, 0.04), piece(1.5, 3.0, 1.08, 0.04)], &opts, 0.05);
+        let out = join_fragments(
+            vec![piece(0.0, 1.55, 1.0, 0.04), piece(1.5, 3.0, 1.08, 0.04)],
+            &opts,
+            0.05,
+        );
         assert_eq!(out.len(), 2);
     }
 }
