@@ -324,32 +324,42 @@ mod tests {
             .collect()
     }
 
-    #[test]
-    fn grows_a_short_piece_to_the_walls_across_a_gap() {
-        let r = 0.04;
-        let mut pts = half_tube(r, 0.0, 1.6, 80, 0.002, 1);
-        pts.extend(half_tube(r, 1.9, 4.0, 80, 0.002, 2));
-        let index = SpatialIndex::new(&pts);
-        let mut cables = vec![Refined {
-            pts: (0..=10).map(|k| [1.0 + 0.03 * k as f64, 1.0, 0.5]).collect(),
+    /// A straight piece along x at (y, z) = (1, 0.5): n + 1 vertices `step` apart from `x0`.
+    fn piece(x0: f64, step: f64, n: usize, r: f64) -> Refined {
+        Refined {
+            pts: (0..=n).map(|k| [x0 + step * k as f64, 1.0, 0.5]).collect(),
             radius: r,
             fitted_fraction: 1.0,
             support: 100,
-        }];
-        let contour = [[0.0, 0.0], [4.0, 0.0], [4.0, 2.0], [0.0, 2.0]];
+        }
+    }
+
+    /// Grows `cables` in a box chamber [0, x_max] × [0, 2] × [0, 2].
+    fn grow_in_box(cables: &mut [Refined], pts: &[V3], x_max: f64) {
+        let index = SpatialIndex::new(pts);
+        let contour = [[0.0, 0.0], [x_max, 0.0], [x_max, 2.0], [0.0, 2.0]];
         let bounds = Bounds {
             contour: &contour,
             z_range: [0.0, 2.0],
         };
         grow(
-            &mut cables,
-            &pts,
+            cables,
+            pts,
             &index,
             &bounds,
             &GrowParams::default(),
             &Deadline::NONE,
         )
         .unwrap();
+    }
+
+    #[test]
+    fn grows_a_short_piece_to_the_walls_across_a_gap() {
+        let r = 0.04;
+        let mut pts = half_tube(r, 0.0, 1.6, 80, 0.002, 1);
+        pts.extend(half_tube(r, 1.9, 4.0, 80, 0.002, 2));
+        let mut cables = vec![piece(1.0, 0.03, 10, r)];
+        grow_in_box(&mut cables, &pts, 4.0);
         let c = &cables[0];
         let xs: Vec<f64> = c.pts.iter().map(|p| p[0]).collect();
         let lo = xs.iter().cloned().fold(f64::INFINITY, f64::min);
@@ -390,35 +400,8 @@ mod tests {
                 0.2 + 0.6 * rng.f64(),
             ]);
         }
-        let index = SpatialIndex::new(&pts);
-        let mut cables = vec![
-            Refined {
-                pts: (0..=10).map(|k| [0.6 + 0.05 * k as f64, 1.0, 0.5]).collect(),
-                radius: r,
-                fitted_fraction: 1.0,
-                support: 100,
-            },
-            Refined {
-                pts: (0..=20).map(|k| [1.6 + 0.05 * k as f64, 1.0, 0.5]).collect(),
-                radius: r,
-                fitted_fraction: 1.0,
-                support: 100,
-            },
-        ];
-        let contour = [[0.0, 0.0], [5.0, 0.0], [5.0, 2.0], [0.0, 2.0]];
-        let bounds = Bounds {
-            contour: &contour,
-            z_range: [0.0, 2.0],
-        };
-        grow(
-            &mut cables,
-            &pts,
-            &index,
-            &bounds,
-            &GrowParams::default(),
-            &Deadline::NONE,
-        )
-        .unwrap();
+        let mut cables = vec![piece(0.6, 0.05, 10, r), piece(1.6, 0.05, 20, r)];
+        grow_in_box(&mut cables, &pts, 5.0);
         let hi0 = cables[0]
             .pts
             .iter()
