@@ -257,9 +257,10 @@ fn sample_wells_measured_levels() {
 }
 
 // Regression levels measured on this generator (docs/algorithms/cables.md), with a small margin.
-// Measured (12 wells, with the growth step): worst median centreline error 4.3 mm, worst ghost
-// share 14 %, worst count error 4, mean coverage 0.494 (of 0.757 observed), total count error 16,
-// 4 of 12 counts exact.
+// Measured (12 wells, main 2026-12-18): worst median centreline error 6.6 mm (tee s1), worst ghost
+// share 15.6 %, worst count error 4, mean coverage 0.488 (of 0.757 observed), total count error 19,
+// 2 of 12 counts exact. The stage amplifies round-off (docs/algorithms/cables.md), so a change
+// that only alters last bits can move the counts by a few.
 const LEVEL_MEDIAN_ERROR: f64 = 0.007;
 const LEVEL_GHOSTS: f64 = 0.2;
 const LEVEL_COUNT: usize = 4;
