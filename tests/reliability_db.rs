@@ -417,3 +417,28 @@ fn a_killed_export_never_replaces_a_good_file_with_a_partial_one() {
         );
     }
 }
+
+/// A new database carries the GeoPackage header in the main file as soon as it is opened, not
+/// only in the WAL: GDAL reads the application_id from the file's first bytes, so a process killed
+/// before SQLite's first automatic checkpoint used to leave a file GDAL flagged as not a
+/// GeoPackage ("bad application_id=0x00000000").
+#[test]
+fn new_database_header_is_in_the_main_file_before_any_import() {
+    let d = tempfile::tempdir().unwrap();
+    let path = d.path().join("fresh.gpkg");
+    let db = wellbim::db::Database::open(&path).unwrap();
+    // Read the raw header while the connection (and its WAL) is still open.
+    let bytes = std::fs::read(&path).unwrap();
+    assert!(
+        bytes.len() >= 100,
+        "main file has no header page yet ({} bytes)",
+        bytes.len()
+    );
+    assert_eq!(&bytes[68..72], b"GPKG", "application_id in the file header");
+    assert_eq!(
+        u32::from_be_bytes(bytes[60..64].try_into().unwrap()),
+        10400,
+        "user_version"
+    );
+    drop(db);
+}

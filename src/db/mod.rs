@@ -335,6 +335,19 @@ impl Database {
             .map_err(e)?;
         }
         tx.commit().map_err(e)?;
+        if current < SCHEMA_VERSION {
+            // The header (application_id, user_version) and the new schema are in the WAL until a
+            // checkpoint; GDAL reads the application_id from the file's first bytes, so a process
+            // killed before the first automatic checkpoint left a file GDAL warned about
+            // ("bad application_id=0x00000000"). A passive checkpoint (it never waits for
+            // readers) writes them into the main file now.
+            self.conn
+                .query_row("PRAGMA wal_checkpoint(PASSIVE)", [], |_| Ok(()))
+                .map_err(|x| Error::Database {
+                    path: path.clone(),
+                    msg: format!("checkpoint after migration: {x}"),
+                })?;
+        }
         Ok(())
     }
 
