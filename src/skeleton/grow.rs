@@ -105,17 +105,6 @@ impl Claims {
     }
 }
 
-fn plan_distance_to_ring(p: [f64; 2], ring: &[[f64; 2]]) -> f64 {
-    let n = ring.len();
-    (0..n)
-        .map(|i| {
-            let a = ring[i];
-            let b = ring[(i + 1) % n];
-            point_segment([p[0], p[1], 0.0], [a[0], a[1], 0.0], [b[0], b[1], 0.0]).0
-        })
-        .fold(f64::INFINITY, f64::min)
-}
-
 /// Whether a centre is still inside the chamber (more than `margin` from the walls, floor and
 /// ceiling).
 fn inside(p: V3, b: &Bounds, margin: f64) -> bool {
@@ -126,7 +115,8 @@ fn inside(p: V3, b: &Bounds, margin: f64) -> bool {
         return true;
     }
     let q = [p[0], p[1]];
-    crate::model::polygon::contains(b.contour, q) && plan_distance_to_ring(q, b.contour) > margin
+    crate::model::polygon::contains(b.contour, q)
+        && crate::model::polygon::boundary_distance(b.contour, q) > margin
 }
 
 /// One slab fit ahead of `o` along `t`: the centre of the fixed-radius circle through the free
@@ -274,9 +264,10 @@ pub fn grow(
     deadline: &crate::deadline::Deadline,
 ) -> crate::error::Result<()> {
     for me in 0..cables.len() {
+        // Claims ignore `me`'s own vertices, so one set serves both of its ends.
+        let claims = Claims::new(cables);
         for end in 0..2 {
             deadline.check("cables")?;
-            let claims = Claims::new(cables);
             let c = &cables[me];
             if c.pts.len() < 2 {
                 continue;
