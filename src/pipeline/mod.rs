@@ -492,10 +492,7 @@ fn reconstruct_file_inner(
     // The fingerprint is hashed on its own thread while the scan is read and reconstructed (one
     // sequential pass over the file that would otherwise add to the wall time).
     let (sha256, result) = std::thread::scope(|scope| {
-        let hasher = scope.spawn(|| match known_sha256 {
-            Some(h) => Ok(h.to_string()),
-            None => sha256_file(path),
-        });
+        let hasher = known_sha256.is_none().then(|| scope.spawn(|| sha256_file(path)));
         let result = (|| {
             let t0 = Instant::now();
             let bar = progress.stage("read", 0);
@@ -515,17 +512,19 @@ fn reconstruct_file_inner(
                 reconstruct_detailed(&scan.cloud, source, opts, progress).map_err(|e| e.with_path(path))?;
             Ok::<_, Error>((d, read_ms, scan.cloud.len()))
         })();
-        let sha256 = hasher.join().unwrap_or_else(|_| {
-            Err(Error::Invalid(format!(
-                "{}: hashing the file failed",
-                path.display()
-            )))
-        });
+        let sha256 = match hasher {
+            None => Ok(known_sha256.unwrap_or_default().to_string()),
+            Some(h) => h.join().unwrap_or_else(|_| {
+                Err(Error::Invalid(format!(
+                    "{}: hashing the file failed",
+                    path.display()
+                )))
+            }),
+        };
         (sha256, result)
     });
-    let (mut d, read_ms, n) = result?;
+    let (mut d, read_ms, scan_len) = result?;
     d.reconstruction.source.sha256 = sha256?;
-    let scan_len = n;
     d.reconstruction.stages.insert(
         0,
         StageTiming {
