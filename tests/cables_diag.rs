@@ -178,9 +178,10 @@ fn diagnose_sample_wells() {
                 })
                 .count();
             eprintln!(
-                "   medial {} ghost-medial {}",
+                "   medial {} ghost-medial {} params {:?}",
                 rep.debug.medial.len(),
-                ghost_medial
+                ghost_medial,
+                rep.params
             );
             for (ci, t) in s.truth.cables.iter().enumerate() {
                 let n = inst
@@ -201,6 +202,38 @@ fn diagnose_sample_wells() {
                             .any(|w| point_segment(a.p, w[0], w[1]).0 < 0.015)
                     })
                     .count();
+                let mut medr: Vec<f64> = rep
+                    .debug
+                    .medial
+                    .iter()
+                    .filter(|a| {
+                        t.centerline
+                            .windows(2)
+                            .any(|w| point_segment(a.p, w[0], w[1]).0 < 0.015)
+                    })
+                    .map(|a| a.r)
+                    .collect();
+                medr.sort_by(f64::total_cmp);
+                let medr = medr.get(medr.len() / 2).copied().unwrap_or(f64::NAN);
+                // Refined cables lying mostly within R + 3 cm of this cable's axis: their radii.
+                let refr: Vec<String> = rep
+                    .debug
+                    .refined
+                    .iter()
+                    .filter(|(c, ..)| {
+                        let rs = resample(c, 0.05);
+                        let near = rs
+                            .iter()
+                            .filter(|p| {
+                                t.centerline
+                                    .windows(2)
+                                    .any(|w| point_segment(**p, w[0], w[1]).0 < t.radius + 0.03)
+                            })
+                            .count();
+                        2 * near > rs.len()
+                    })
+                    .map(|(_, r, ..)| format!("{:.0}", r * 1000.0))
+                    .collect();
                 let own: Vec<V3> = inst
                     .iter()
                     .zip(lab.iter())
@@ -212,7 +245,7 @@ fn diagnose_sample_wells() {
                 obs_sum += obs;
                 let sc = &m.cables[ci];
                 eprintln!(
-                    "   {} r={:.0}mm {} len={:.2} gap={:.2} touch={:?} pts={} ({:.0}/m) observed {:.2} longest-unseen {:.2} medial={} | cov medial {:.2} branch {:.2} joined {:.2} refined {:.2} final {:.2} pieces {} err {:.1}mm dr {:.1}mm",
+                    "   {} r={:.0}mm {} len={:.2} gap={:.2} touch={:?} pts={} ({:.0}/m) observed {:.2} longest-unseen {:.2} medial={} (r {:.0}) refined-r {:?} | cov medial {:.2} branch {:.2} joined {:.2} refined {:.2} final {:.2} pieces {} err {:.1}mm dr {:.1}mm",
                     t.id,
                     t.radius * 1000.0,
                     t.support,
@@ -224,6 +257,8 @@ fn diagnose_sample_wells() {
                     obs,
                     run,
                     nmed,
+                    medr * 1000.0,
+                    refr,
                     cover(&t.centerline, tol, &medial, false),
                     cover(&t.centerline, tol, &rep.debug.branches, true),
                     cover(&t.centerline, tol, &rep.debug.joined, true),

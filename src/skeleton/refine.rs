@@ -235,7 +235,11 @@ fn refine_one(w: &Work, per_v: &[Vec<usize>], pts: &[V3], rp: &RefineParams) -> 
                 c: [0.0, 0.0],
                 r: w.radius,
             };
-            let (c, _, n_in) = fit_circle_geometric(q, init, clip(w.radius), None, 10)?;
+            // Centre first with the prior radius, then radius and centre free within a tight
+            // band: a wide band lets the points of a touching partner near the crease pull the
+            // circle out to the pair's envelope.
+            let (c0, _, _) = fit_circle_geometric(q, init, clip(w.radius), Some(w.radius), 10)?;
+            let (c, _, n_in) = fit_circle_geometric(q, c0, 1.5 * rp.eps, None, 10)?;
             let ok = c.r >= 0.6 * rp.r_min
                 && c.r <= 1.4 * rp.r_max
                 && c.c[0].hypot(c.c[1]) < 0.8 * w.radius.max(c.r)
@@ -260,6 +264,45 @@ fn refine_one(w: &Work, per_v: &[Vec<usize>], pts: &[V3], rp: &RefineParams) -> 
             }
         }
         med
+    };
+    // A slab over a touching pair gives free circles enveloping both cables' visible arcs, all
+    // alike, so their median is the envelope's radius, not this cable's. When the median moved
+    // away from the prior (the medial fits' radius on the first pass), keep whichever radius
+    // explains the cross-sections better by a truncated squared residual (MSAC, band eps): the
+    // envelope lies a few millimetres off both arcs, the right circle on one arc within the noise.
+    let radius = if (radius - w.radius).abs() > (0.003f64).max(0.08 * w.radius) {
+        let cost = |r: f64| -> f64 {
+            let c2 = rp.eps * rp.eps;
+            sections
+                .iter()
+                .enumerate()
+                .map(|(k, (_, _, _, q))| {
+                    if q.len() < 8 {
+                        return 0.0;
+                    }
+                    let init = match free[k] {
+                        Some((c, _)) => Circle { c: c.c, r },
+                        None => Circle { c: [0.0, 0.0], r },
+                    };
+                    let c = fit_circle_geometric(q, init, clip(r), Some(r), 10)
+                        .map(|f| f.0)
+                        .unwrap_or(init);
+                    q.iter()
+                        .map(|p| {
+                            let e = (p[0] - c.c[0]).hypot(p[1] - c.c[1]) - r;
+                            (e * e).min(c2)
+                        })
+                        .sum::<f64>()
+                })
+                .sum()
+        };
+        if cost(w.radius) <= cost(radius) {
+            w.radius
+        } else {
+            radius
+        }
+    } else {
+        radius
     };
     // Centre fits with the robust radius.
     let centres: Vec<Option<V3>> = sections
