@@ -257,12 +257,13 @@ fn sample_wells_measured_levels() {
 }
 
 // Regression levels measured on this generator (docs/algorithms/cables.md), with a small margin.
-// Measured (12 wells, main 2026-12-18): worst median centreline error 6.6 mm (tee s1), worst ghost
-// share 15.6 %, worst count error 4, mean coverage 0.488 (of 0.757 observed), total count error 19,
-// 2 of 12 counts exact. The stage amplifies round-off (docs/algorithms/cables.md), so a change
-// that only alters last bits can move the counts by a few.
-const LEVEL_MEDIAN_ERROR: f64 = 0.007;
-const LEVEL_GHOSTS: f64 = 0.2;
+// Measured (12 wells, main 2026-12-18, with the touching-pair partner search): worst median
+// centreline error 3.6 mm (straight s2), worst ghost share 14.7 %, worst count error 3, mean
+// coverage 0.536 (of 0.757 observed), total count error 16, 3 of 12 counts exact. The stage
+// amplifies round-off (docs/algorithms/cables.md), so a change that only alters last bits can move
+// the counts by a few. The median-error level is the 5 mm target.
+const LEVEL_MEDIAN_ERROR: f64 = 0.005;
+const LEVEL_GHOSTS: f64 = 0.17;
 const LEVEL_COUNT: usize = 4;
-const LEVEL_MEAN_COVERAGE: f64 = 0.46;
-const LEVEL_TOTAL_COUNT_ERROR: usize = 20;
+const LEVEL_MEAN_COVERAGE: f64 = 0.51;
+const LEVEL_TOTAL_COUNT_ERROR: usize = 19;

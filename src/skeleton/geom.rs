@@ -35,6 +35,12 @@ pub fn norm(a: V3) -> f64 {
 pub fn dist(a: V3, b: V3) -> f64 {
     norm(sub(a, b))
 }
+/// Length of the 2-D vector (x, y); plain `sqrt` (libm's `hypot` guards against overflow that
+/// metre-scale values never reach, and costs several times as much in the per-point loops).
+#[inline]
+pub fn norm2d(x: f64, y: f64) -> f64 {
+    (x * x + y * y).sqrt()
+}
 #[inline]
 pub fn dist2(a: V3, b: V3) -> f64 {
     let d = sub(a, b);

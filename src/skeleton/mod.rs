@@ -18,6 +18,7 @@ pub mod fit_dense;
 pub mod geom;
 pub mod grow;
 pub mod l1;
+pub mod pair;
 pub mod prep;
 pub mod refine;
 pub mod synth;
@@ -68,6 +69,9 @@ pub struct CableOptions {
     pub output_step: f64,
     /// Track each cable further along its own axis (fixed-radius slab fits) before joining.
     pub grow: bool,
+    /// Search a touching partner along every found cable (circles tangent to it among the points
+    /// on no cable's tube) before growing.
+    pub pairs: bool,
     /// Stop with a stage error once this has passed (checked between steps and inside the
     /// per-seed and per-iteration loops).
     pub deadline: Deadline,
@@ -86,6 +90,7 @@ impl Default for CableOptions {
             snap_tolerance: 0.15,
             output_step: 0.03,
             grow: true,
+            pairs: true,
             deadline: Deadline::NONE,
         }
     }
@@ -439,7 +444,7 @@ pub fn extract_cables_report(
     let mut keep: Vec<refine::Refined> = refined.into_iter().filter(plausible).collect();
     // A cable is hollow: its maximal inscribed spheres are empty, while a chance chain through
     // scattered points (mist, dust, pure noise) has as many points inside as on its surface.
-    keep.retain(|c| {
+    let hollow = |c: &refine::Refined| {
         let len = polyline_length(&c.pts).max(1e-9);
         let mut inside = 0usize;
         for k in 0..c.pts.len() {
@@ -454,8 +459,48 @@ pub fn extract_cables_report(
                 .count();
         }
         (c.support as f64) / len >= 10.0 && 4 * inside <= c.support
-    });
+    };
+    keep.retain(hollow);
     drop_ladders(&mut keep, height);
+    mark("filter");
+    // 6b. Partners of touching pairs, refined together with every cable (so each point goes to
+    // the tube it lies on) and held to the same plausibility tests.
+    if opts.pairs && !keep.is_empty() {
+        let pp = pair::PairParams {
+            eps,
+            r_min: opts.min_radius,
+            r_max: opts.max_radius,
+            ..pair::PairParams::default()
+        };
+        let partners = pair::find_partners(&keep, &pts, &index, &pp);
+        if !partners.cables.is_empty() {
+            let n_old = keep.len();
+            let mut raw: Vec<trace::RawCable> = keep
+                .iter()
+                .zip(&partners.radius)
+                .map(|(c, r)| trace::RawCable {
+                    measured: vec![true; c.pts.len()],
+                    pts: c.pts.clone(),
+                    radius: r.unwrap_or(c.radius),
+                })
+                .collect();
+            raw.extend(partners.cables);
+            keep = refine::refine(&raw, &pts, &index, &refine::RefineParams { passes: 1, ..rp })
+                .into_iter()
+                .enumerate()
+                .filter(|(i, c)| {
+                    if *i < n_old {
+                        c.radius >= opts.min_radius && c.radius <= opts.max_radius
+                    } else {
+                        plausible(c) && hollow(c)
+                    }
+                })
+                .map(|(_, c)| c)
+                .collect();
+        }
+    }
+    mark("pairs");
+    opts.deadline.check("cables")?;
     let z_range = if ctx.ceiling_z > ctx.floor_z {
         [ctx.floor_z, ctx.ceiling_z]
     } else {
@@ -727,17 +772,37 @@ fn join_fragments(cables: Vec<refine::Refined>, opts: &CableOptions, h: f64) -> 
 fn drop_duplicates(mut cables: Vec<refine::Refined>) -> Vec<refine::Refined> {
     cables.sort_by(|a, b| polyline_length(&b.pts).total_cmp(&polyline_length(&a.pts)));
     let mut kept: Vec<refine::Refined> = Vec::with_capacity(cables.len());
-    for c in cables {
+    for mut c in cables {
         let tol = (0.5 * c.radius).max(0.015);
-        let dup = kept.iter().any(|k| {
-            let on = c
-                .pts
-                .iter()
-                .filter(|p| k.pts.windows(2).any(|w| point_segment(**p, w[0], w[1]).0 < tol))
-                .count();
-            10 * on >= 6 * c.pts.len()
-        });
-        if !dup {
+        let on_axis = |pts: &[V3], k: &refine::Refined| -> Vec<bool> {
+            pts.iter()
+                .map(|p| k.pts.windows(2).any(|w| point_segment(*p, w[0], w[1]).0 < tol))
+                .collect()
+        };
+        let mut dup = false;
+        for k in &kept {
+            if (k.radius - c.radius).abs() > 0.2 * k.radius.max(c.radius) + 0.003 {
+                continue;
+            }
+            let on = on_axis(&c.pts, k);
+            let n_on = on.iter().filter(|x| **x).count();
+            if 10 * n_on >= 6 * c.pts.len() {
+                dup = true;
+                break;
+            }
+            // A piece whose end runs along a longer one (two traces of one cable overlapping by
+            // more than the coaxial join's reach): the overlap is cut down to one vertex, so the
+            // join below meets coaxial ends.
+            let lead = on.iter().take_while(|x| **x).count();
+            let trail = on.iter().rev().take_while(|x| **x).count();
+            let n = c.pts.len();
+            if lead >= 3 && lead < n {
+                c.pts.drain(..lead - 1);
+            } else if trail >= 3 && trail < n {
+                c.pts.truncate(n - trail + 1);
+            }
+        }
+        if !dup && c.pts.len() >= 2 {
             kept.push(c);
         }
     }

@@ -289,7 +289,7 @@ fn refine_one(w: &Work, per_v: &[Vec<usize>], pts: &[V3], rp: &RefineParams) -> 
                         .unwrap_or(init);
                     q.iter()
                         .map(|p| {
-                            let e = (p[0] - c.c[0]).hypot(p[1] - c.c[1]) - r;
+                            let e = norm2d(p[0] - c.c[0], p[1] - c.c[1]) - r;
                             (e * e).min(c2)
                         })
                         .sum::<f64>()
