@@ -544,7 +544,10 @@ pub fn extract_cables_report(
     }
     mark("grow");
     opts.deadline.check("cables")?;
-    let keep = join_fragments(keep, opts, h);
+    let mut keep = join_fragments(keep, opts, h);
+    // Growth and joining can assemble a ladder rail from pieces each too short to be taken for
+    // one before: the ladder test again on the final cables.
+    drop_ladders(&mut keep, height);
     let mut cables: Vec<Cable> = keep.into_iter().map(|c| finish(c, ctx, opts, z_range)).collect();
     cables.sort_by(|a, b| {
         let ka = a.centerline.first().map(|p| (p[0], p[1])).unwrap_or_default();
