@@ -251,12 +251,16 @@ fn shift_reconstruction(r: &mut Reconstruction, o: [f64; 3]) {
 }
 
 fn record(stages: &mut Vec<StageTiming>, name: &str, t0: Instant, points_in: usize, points_out: usize) {
-    stages.push(StageTiming {
+    stages.push(timing(name, t0.elapsed(), points_in, points_out));
+}
+
+fn timing(name: &str, time: Duration, points_in: usize, points_out: usize) -> StageTiming {
+    StageTiming {
         name: name.to_string(),
-        ms: t0.elapsed().as_secs_f64() * 1e3,
+        ms: time.as_secs_f64() * 1e3,
         points_in,
         points_out,
-    });
+    }
 }
 
 /// Runs the chamber reconstruction on a cloud.
@@ -376,53 +380,91 @@ fn reconstruct_local(
     drop(bar);
 
     deadline.check("segment")?;
-    let bar = progress.stage("contour", 0);
-    let t0 = Instant::now();
-    let completed = opts
-        .footprint
-        .as_ref()
-        .and_then(|o| footprint_input(cloud, &seg, o));
-    let (floor_xy, wall_xy) = match &completed {
-        Some(c) if c.walls.len() >= 20 => (c.floor.as_slice(), c.walls.as_slice()),
-        _ => (seg.floor_xy.as_slice(), seg.wall_xy.as_slice()),
+    // The contour and the first phase of the cables stage (everything up to the steps that need the
+    // outline, see `skeleton::CablePrep`) do not depend on each other: they run side by side, and
+    // the cables' second phase follows the contour. Timing: "contour" is the contour's own run
+    // (footprint completion and alpha shape, timed on its thread); "cables" is the sum of the two
+    // cable phases (selecting the interior points included), without the wait for the contour
+    // in between. The two stages overlap, so the stage times add up to more than the wall time.
+    let cable_opts = CableOptions {
+        deadline,
+        ..opts.cables.clone()
     };
-    let input = ContourInput {
-        floor: floor_xy,
-        walls: wall_xy,
-        spacing: seg.spacing,
-        neck: seg.neck,
-    };
-    let c = contour::extract(&input, &opts.contour)?;
-    record(
-        &mut stages,
-        "contour",
-        t0,
-        floor_xy.len() + wall_xy.len(),
-        c.contour.len(),
+    let contour_bar = progress.stage("contour", 0);
+    let cables_bar = opts.run_cables.then(|| progress.stage("cables", 0));
+    // With cables, the contour runs on a pool of its own, one thread: on the shared pool, a worker
+    // waiting for the footprint's parallel passes steals the cables' long jobs, and the contour is
+    // late by them. (No pool: it runs where it is, which is only slower.)
+    let contour_pool = opts
+        .run_cables
+        .then(|| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(1)
+                .thread_name(|_| "wellbim-contour".into())
+                .build()
+                .ok()
+        })
+        .flatten();
+    let (contour_run, cables_prep) = rayon::join(
+        || {
+            let run = || {
+                let t0 = Instant::now();
+                let completed = opts
+                    .footprint
+                    .as_ref()
+                    .and_then(|o| footprint_input(cloud, &seg, o));
+                let (floor_xy, wall_xy) = match &completed {
+                    Some(c) if c.walls.len() >= 20 => (c.floor.as_slice(), c.walls.as_slice()),
+                    _ => (seg.floor_xy.as_slice(), seg.wall_xy.as_slice()),
+                };
+                let input = ContourInput {
+                    floor: floor_xy,
+                    walls: wall_xy,
+                    spacing: seg.spacing,
+                    neck: seg.neck,
+                };
+                let c = contour::extract(&input, &opts.contour);
+                c.map(|c| (c, t0.elapsed(), floor_xy.len() + wall_xy.len()))
+            };
+            let c = match &contour_pool {
+                Some(pool) => pool.install(run),
+                None => run(),
+            };
+            drop(contour_bar);
+            c
+        },
+        || {
+            opts.run_cables.then(|| {
+                let t0 = Instant::now();
+                let interior = cleaned.select(&seg.interior_indices());
+                let ctx = CableContext {
+                    floor_z: seg.floor_z,
+                    ceiling_z: seg.ceiling_z,
+                    contour: Vec::new(),
+                    segments: Vec::new(),
+                    neck: seg.neck,
+                    spacing,
+                };
+                let prep = skeleton::prepare_cables(&interior, &ctx, &cable_opts);
+                (prep, t0.elapsed(), interior.len())
+            })
+        },
     );
-    drop(bar);
+    let (c, contour_time, contour_in) = contour_run?;
+    stages.push(timing("contour", contour_time, contour_in, c.contour.len()));
 
     deadline.check("contour")?;
     let mut cables = Vec::new();
-    if opts.run_cables {
-        let bar = progress.stage("cables", 0);
+    if let Some((prep, prep_time, interior_len)) = cables_prep {
         let t0 = Instant::now();
-        let interior = cleaned.select(&seg.interior_indices());
-        let ctx = CableContext {
-            floor_z: seg.floor_z,
-            ceiling_z: seg.ceiling_z,
-            contour: c.contour.clone(),
-            segments: c.segments.clone(),
-            neck: seg.neck,
-            spacing,
-        };
-        let cable_opts = CableOptions {
-            deadline,
-            ..opts.cables.clone()
-        };
-        cables = skeleton::extract_cables(&interior, &ctx, &cable_opts)?;
-        record(&mut stages, "cables", t0, interior.len(), cables.len());
-        drop(bar);
+        cables = prep?.complete(&c.contour, &c.segments)?.cables;
+        stages.push(timing(
+            "cables",
+            prep_time + t0.elapsed(),
+            interior_len,
+            cables.len(),
+        ));
+        drop(cables_bar);
     }
 
     let chamber = Chamber {

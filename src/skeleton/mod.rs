@@ -184,12 +184,64 @@ fn empty_report(params: Option<DerivedParams>, working: usize) -> CableReport {
     }
 }
 
-/// [`extract_cables`] with the intermediate counts and derived parameters.
+/// [`extract_cables`] with the intermediate counts and derived parameters: [`prepare_cables`]
+/// followed by [`CablePrep::complete`].
 pub fn extract_cables_report(
     interior: &PointCloud,
     ctx: &CableContext,
     opts: &CableOptions,
 ) -> Result<CableReport> {
+    prepare_cables(interior, ctx, opts)?.complete(&ctx.contour, &ctx.segments)
+}
+
+/// The cable stage up to the steps that need the chamber outline: steps 1–6 (working cloud, medial
+/// circles, L1 skeleton, trace, refinement, the plausibility and ladder filters), which read only
+/// the interior points and the context's `floor_z`, `ceiling_z` and `spacing`. The pipeline runs
+/// it while the contour is extracted; [`CablePrep::complete`] then grows the cables within the
+/// outline and extends their ends to the walls. The two together give exactly what
+/// [`extract_cables_report`] gives.
+#[derive(Debug)]
+pub struct CablePrep(PrepState);
+
+#[derive(Debug)]
+enum PrepState {
+    /// Nothing cable-like (too few points or medial points): the report is final.
+    Done(Box<CableReport>),
+    Ready(Box<Prepared>),
+}
+
+impl From<CableReport> for CablePrep {
+    fn from(r: CableReport) -> Self {
+        CablePrep(PrepState::Done(Box::new(r)))
+    }
+}
+
+/// What steps 1–6 leave for the steps that need the outline.
+#[derive(Debug)]
+struct Prepared {
+    opts: CableOptions,
+    /// The context without outline (`contour` and `segments` empty).
+    ctx: CableContext,
+    timings: Vec<(&'static str, f64)>,
+    /// Time since the last timing mark (the filters after refinement): counted into the next mark.
+    pending: std::time::Duration,
+    pts: Vec<V3>,
+    index: SpatialIndex,
+    keep: Vec<refine::Refined>,
+    z_range: [f64; 2],
+    eps: f64,
+    h: f64,
+    rp: refine::RefineParams,
+    params: DerivedParams,
+    medial_points: usize,
+    skeleton_points: usize,
+    branches: usize,
+    debug: CableDebug,
+}
+
+/// Steps 1–6 of the cable stage (see [`CablePrep`]). `ctx.contour` and `ctx.segments` are not read
+/// (they may be empty); the outline is handed to [`CablePrep::complete`].
+pub fn prepare_cables(interior: &PointCloud, ctx: &CableContext, opts: &CableOptions) -> Result<CablePrep> {
     validate(opts)?;
     let mut timings: Vec<(&'static str, f64)> = Vec::new();
     let mut clock = std::time::Instant::now();
@@ -205,7 +257,7 @@ pub fn extract_cables_report(
         .copied()
         .collect();
     if raw.len() < 30 {
-        return Ok(empty_report(None, raw.len()));
+        return Ok(empty_report(None, raw.len()).into());
     }
     // 1. Density and voxel downsampling.
     let spacing = if ctx.spacing.is_finite() && ctx.spacing > 0.0 {
@@ -219,7 +271,7 @@ pub fn extract_cables_report(
     let fine_voxel = opts.voxel.unwrap_or(opts.min_radius / 3.0);
     let fine = prep::voxel_centroids(&raw, fine_voxel);
     if fine.len() < 30 {
-        return Ok(empty_report(None, fine.len()));
+        return Ok(empty_report(None, fine.len()).into());
     }
     let fine_index = SpatialIndex::new(&fine);
     let d24 = prep::kth_neighbour_distance(&fine, &fine_index, 24);
@@ -235,7 +287,7 @@ pub fn extract_cables_report(
         (fine_voxel, fine, fine_index)
     };
     if pts.len() < 30 {
-        return Ok(empty_report(None, pts.len()));
+        return Ok(empty_report(None, pts.len()).into());
     }
     mark("voxel");
     opts.deadline.check("cables")?;
@@ -344,7 +396,8 @@ pub fn extract_cables_report(
         return Ok(CableReport {
             medial_points: medial.len(),
             ..empty_report(Some(params), pts.len())
-        });
+        }
+        .into());
     }
     // 3. L1-medial skeleton of the medial points.
     let qd: Vec<V3> = medial.iter().map(|m| m.d).collect();
@@ -461,6 +514,79 @@ pub fn extract_cables_report(
     } else {
         [f64::NEG_INFINITY, f64::INFINITY]
     };
+    let pending = clock.elapsed();
+    Ok(CablePrep(PrepState::Ready(Box::new(Prepared {
+        opts: opts.clone(),
+        ctx: CableContext {
+            floor_z: ctx.floor_z,
+            ceiling_z: ctx.ceiling_z,
+            contour: Vec::new(),
+            segments: Vec::new(),
+            neck: ctx.neck,
+            spacing: ctx.spacing,
+        },
+        timings,
+        pending,
+        pts,
+        index,
+        keep,
+        z_range,
+        eps,
+        h,
+        rp,
+        params,
+        medial_points: medial.len(),
+        skeleton_points: sk.points.len(),
+        branches: branches.len(),
+        debug,
+    }))))
+}
+
+impl CablePrep {
+    /// Step 7 onwards, with the chamber outline (counter-clockwise floor contour and its
+    /// vectorisation): growth within the outline, joining, and the ends extended to the walls.
+    pub fn complete(self, contour: &[[f64; 2]], segments: &[Segment]) -> Result<CableReport> {
+        let p = match self.0 {
+            PrepState::Done(r) => return Ok(*r),
+            PrepState::Ready(p) => *p,
+        };
+        complete_prepared(p, contour, segments)
+    }
+}
+
+fn complete_prepared(p: Prepared, contour: &[[f64; 2]], segments: &[Segment]) -> Result<CableReport> {
+    let Prepared {
+        opts,
+        ctx,
+        mut timings,
+        pending,
+        pts,
+        index,
+        mut keep,
+        z_range,
+        eps,
+        h,
+        rp,
+        params,
+        medial_points,
+        skeleton_points,
+        branches,
+        debug,
+    } = p;
+    let ctx = &CableContext {
+        contour: contour.to_vec(),
+        segments: segments.to_vec(),
+        ..ctx
+    };
+    let opts = &opts;
+    // The clock goes on from phase 1's last mark: its filters count into "grow", as before the split.
+    let now = std::time::Instant::now();
+    let mut clock = now.checked_sub(pending).unwrap_or(now);
+    let mut mark = |name: &'static str| {
+        let now = std::time::Instant::now();
+        timings.push((name, (now - clock).as_secs_f64() * 1000.0));
+        clock = now;
+    };
     // 7. Growth along each cable's own axis, then one more refinement of the grown cables.
     if opts.grow {
         let gp = grow::GrowParams {
@@ -514,9 +640,9 @@ pub fn extract_cables_report(
         cables,
         params: Some(params),
         working_points: pts.len(),
-        medial_points: medial.len(),
-        skeleton_points: sk.points.len(),
-        branches: branches.len(),
+        medial_points,
+        skeleton_points,
+        branches,
         timings,
         debug,
     })
