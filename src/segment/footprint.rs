@@ -134,33 +134,39 @@ fn dt1(f: &[f64], d: &mut [f64], v: &mut [usize], z: &mut [f64]) {
 }
 
 /// Squared Euclidean distance (in cells) from every cell to the nearest `seed` cell.
+///
+/// The first 1-D pass runs along the columns: for a binary image it is the distance to the nearest
+/// seed above or below, which two sweeps over the rows give (contiguous, no transpose). The second
+/// pass is the 1-D transform of each row, in parallel. Every distance is an exact integer, so the
+/// result is the same whichever axis goes first. Cells of a grid without any seed get about `BIG`.
 fn edt(seed: &[bool], nx: usize, ny: usize) -> Vec<f64> {
-    // Rows, then columns (on the transposed grid, so both passes read and write contiguous rows);
-    // every row is independent, so both passes run in parallel.
-    let pass = |input: &[f64], w: usize, out: &mut [f64]| {
-        out.par_chunks_mut(w).zip(input.par_chunks(w)).for_each_init(
-            || (vec![0usize; w], vec![0.0; w + 1]),
-            |(v, z): &mut (Vec<usize>, Vec<f64>), (d, f): (&mut [f64], &[f64])| dt1(f, d, v, z),
-        );
-    };
-    let f: Vec<f64> = seed.iter().map(|&s| if s { 0.0 } else { BIG }).collect();
-    let mut rows = vec![0.0; nx * ny];
-    pass(&f, nx, &mut rows);
-    let mut t = vec![0.0; nx * ny];
-    for iy in 0..ny {
-        for ix in 0..nx {
-            t[ix * ny + iy] = rows[iy * nx + ix];
+    const NONE: u32 = u32::MAX;
+    let mut cols = vec![BIG; nx * ny];
+    // Rows from a seed: downwards, then upwards (the smaller of the two).
+    let mut run = vec![NONE; nx];
+    for (srow, grow) in seed.chunks_exact(nx).zip(cols.chunks_exact_mut(nx)) {
+        for ((r, &sd), g) in run.iter_mut().zip(srow).zip(grow.iter_mut()) {
+            *r = if sd { 0 } else { r.saturating_add(1) };
+            if *r != NONE {
+                *g = (*r as f64) * (*r as f64);
+            }
         }
     }
-    let mut cols = vec![0.0; nx * ny];
-    pass(&t, ny, &mut cols);
-    let mut g = rows;
-    for ix in 0..nx {
-        for iy in 0..ny {
-            g[iy * nx + ix] = cols[ix * ny + iy];
+    run.fill(NONE);
+    for (srow, grow) in seed.chunks_exact(nx).zip(cols.chunks_exact_mut(nx)).rev() {
+        for ((r, &sd), g) in run.iter_mut().zip(srow).zip(grow.iter_mut()) {
+            *r = if sd { 0 } else { r.saturating_add(1) };
+            if *r != NONE {
+                *g = g.min((*r as f64) * (*r as f64));
+            }
         }
     }
-    g
+    let mut out = vec![0.0; nx * ny];
+    out.par_chunks_mut(nx).zip(cols.par_chunks(nx)).for_each_init(
+        || (vec![0usize; nx], vec![0.0; nx + 1]),
+        |(v, z): &mut (Vec<usize>, Vec<f64>), (d, f): (&mut [f64], &[f64])| dt1(f, d, v, z),
+    );
+    out
 }
 
 /// Cells reachable from the grid border through cells where `open` is true (4-neighbourhood).
@@ -330,6 +336,63 @@ pub fn footprint(xy: &[[f64; 2]], p: &FootprintParams) -> Option<Footprint> {
 mod tests {
     use super::*;
     use crate::rng::Rng;
+
+    /// The transform as it was before the column sweeps (rows, transpose, columns, transpose):
+    /// the new one must give the same bits.
+    fn edt_rows_then_cols(seed: &[bool], nx: usize, ny: usize) -> Vec<f64> {
+        // Rows, then columns (on the transposed grid, so both passes read and write contiguous rows);
+        // every row is independent, so both passes run in parallel.
+        let pass = |input: &[f64], w: usize, out: &mut [f64]| {
+            out.par_chunks_mut(w).zip(input.par_chunks(w)).for_each_init(
+                || (vec![0usize; w], vec![0.0; w + 1]),
+                |(v, z): &mut (Vec<usize>, Vec<f64>), (d, f): (&mut [f64], &[f64])| dt1(f, d, v, z),
+            );
+        };
+        let f: Vec<f64> = seed.iter().map(|&s| if s { 0.0 } else { BIG }).collect();
+        let mut rows = vec![0.0; nx * ny];
+        pass(&f, nx, &mut rows);
+        let mut t = vec![0.0; nx * ny];
+        for iy in 0..ny {
+            for ix in 0..nx {
+                t[ix * ny + iy] = rows[iy * nx + ix];
+            }
+        }
+        let mut cols = vec![0.0; nx * ny];
+        pass(&t, ny, &mut cols);
+        let mut g = rows;
+        for ix in 0..nx {
+            for iy in 0..ny {
+                g[iy * nx + ix] = cols[ix * ny + iy];
+            }
+        }
+        g
+    }
+
+    #[test]
+    fn edt_is_bit_identical_to_rows_then_columns() {
+        let mut r = Rng::new(11);
+        for (nx, ny, p) in [
+            (40, 31, 0.02),
+            (7, 64, 0.1),
+            (64, 5, 0.01),
+            (33, 33, 0.5),
+            (50, 20, 0.0005),
+        ] {
+            let mut seed: Vec<bool> = (0..nx * ny).map(|_| r.chance(p)).collect();
+            seed[(nx * ny) / 3] = true;
+            let a = edt(&seed, nx, ny);
+            let b = edt_rows_then_cols(&seed, nx, ny);
+            for c in 0..nx * ny {
+                assert_eq!(
+                    a[c].to_bits(),
+                    b[c].to_bits(),
+                    "{nx}x{ny} cell {c}: {} vs {}",
+                    a[c],
+                    b[c]
+                );
+            }
+        }
+    }
 
     #[test]
     fn edt_matches_brute_force() {
