@@ -673,7 +673,7 @@ fn complete_prepared(p: Prepared, contour: &[[f64; 2]], segments: &[Segment]) ->
     let mut keep = join_fragments(keep, opts, h);
     // Growth and joining can assemble a ladder rail from pieces each too short to be taken for
     // one before: the ladder test again on the final cables.
-    drop_ladders(&mut keep, height);
+    drop_ladders(&mut keep, (ctx.ceiling_z - ctx.floor_z).abs());
     let mut cables: Vec<Cable> = keep.into_iter().map(|c| finish(c, ctx, opts, z_range)).collect();
     cables.sort_by(|a, b| {
         let ka = a.centerline.first().map(|p| (p[0], p[1])).unwrap_or_default();
