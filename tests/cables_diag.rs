@@ -32,6 +32,9 @@ fn diag_opts() -> CableOptions {
     if let Some(v) = std::env::var("DIAG_MINLEN").ok().and_then(|v| v.parse().ok()) {
         o.min_length = v;
     }
+    if std::env::var("DIAG_NOPAIRS").is_ok() {
+        o.pairs = false;
+    }
     if let Some(v) = std::env::var("DIAG_MAXEXT").ok().and_then(|v| v.parse().ok()) {
         o.max_extension = v;
     }
