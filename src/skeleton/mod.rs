@@ -696,8 +696,12 @@ fn complete_prepared(p: Prepared, contour: &[[f64; 2]], segments: &[Segment]) ->
     })
 }
 
-/// A ladder is vertical members plus short horizontal rungs between them: drop the vertical pieces
-/// taller than half the chamber and every piece whose both ends touch such a member.
+/// Least rise per length of a ladder member (0.85 ≈ 32° from vertical: ladders in wells lean, and a
+/// trace may run from one rail's foot to the other's head).
+const LADDER_STEEPNESS: f64 = 0.85;
+
+/// A ladder is steep members plus short horizontal rungs between them: drop the steep pieces rising
+/// more than 0.4 of the chamber height and every piece whose both ends touch such a member.
 fn drop_ladders(cables: &mut Vec<refine::Refined>, height: f64) {
     let vertical: Vec<bool> = cables
         .iter()
@@ -707,7 +711,7 @@ fn drop_ladders(cables: &mut Vec<refine::Refined>, height: f64) {
             };
             let dz = (b[2] - a[2]).abs();
             let l = polyline_length(&c.pts);
-            l > 0.0 && dz / l > 0.9 && (height <= 0.0 || dz > 0.4 * height)
+            l > 0.0 && dz / l > LADDER_STEEPNESS && (height <= 0.0 || dz > 0.4 * height)
         })
         .collect();
     let near_member = |p: V3| {
