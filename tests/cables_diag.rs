@@ -198,16 +198,7 @@ fn diagnose_sample_wells() {
                 let len = polyline_length(&t.centerline);
                 let gap: f64 = t.gaps.iter().map(|g| g[1] - g[0]).sum();
                 let tol = t.radius.max(0.02);
-                let nmed = rep
-                    .debug
-                    .medial
-                    .iter()
-                    .filter(|a| {
-                        t.centerline
-                            .windows(2)
-                            .any(|w| point_segment(a.p, w[0], w[1]).0 < 0.015)
-                    })
-                    .count();
+                // Radii of the medial points within 1.5 cm of this cable's axis.
                 let mut medr: Vec<f64> = rep
                     .debug
                     .medial
@@ -219,6 +210,7 @@ fn diagnose_sample_wells() {
                     })
                     .map(|a| a.r)
                     .collect();
+                let nmed = medr.len();
                 medr.sort_by(f64::total_cmp);
                 let medr = medr.get(medr.len() / 2).copied().unwrap_or(f64::NAN);
                 // Refined cables lying mostly within R + 3 cm of this cable's axis: their radii.

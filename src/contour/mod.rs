@@ -10,7 +10,7 @@
 //! [`extract`] is the stage function; [`classify_kind`] tells the well kind from the outline.
 
 mod alpha;
-mod fit;
+pub(crate) mod fit;
 mod grid;
 mod kind;
 pub mod metrics;

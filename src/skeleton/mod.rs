@@ -532,9 +532,8 @@ pub fn prepare_cables(interior: &PointCloud, ctx: &CableContext, opts: &CableOpt
                 .iter()
                 .zip(&partners.radius)
                 .map(|(c, r)| trace::RawCable {
-                    measured: vec![true; c.pts.len()],
-                    pts: c.pts.clone(),
                     radius: r.unwrap_or(c.radius),
+                    ..c.to_raw()
                 })
                 .collect();
             raw.extend(partners.cables);
@@ -650,14 +649,7 @@ fn complete_prepared(p: Prepared, contour: &[[f64; 2]], segments: &[Segment]) ->
             &gp,
             &opts.deadline,
         )?;
-        let raw: Vec<trace::RawCable> = keep
-            .iter()
-            .map(|c| trace::RawCable {
-                measured: vec![true; c.pts.len()],
-                pts: c.pts.clone(),
-                radius: c.radius,
-            })
-            .collect();
+        let raw: Vec<trace::RawCable> = keep.iter().map(refine::Refined::to_raw).collect();
         keep = refine::refine(&raw, &pts, &index, &refine::RefineParams { passes: 1, ..rp })
             .into_iter()
             .filter(|c| {

@@ -2,8 +2,9 @@
 //! strip next to it (the found cable shadows the rest), too little for the per-seed fits of step 2,
 //! which need a neighbourhood dominated by one tube. Knowing the found cable changes that: the
 //! partner is a circle *tangent* to it in every cross-section, so along the found cable the points
-//! that are on no cable's tube are stacked in windows of the cable's own frame, and a circle tangent
-//! to the found one is searched for by sampled hypotheses. Windows that agree (the same side,
+//! that are on no other cable's tube are stacked in windows of the cable's own frame, and a pair of
+//! tangent circles (the found cable's own, whose radius may have been the pair's envelope, and the
+//! partner's) is searched for by sampled hypotheses. Windows that agree (the same side,
 //! offset and radius) become a new cable along the found one, which the caller refines together
 //! with all others (so each point goes to the tube it lies on) and grows.
 
@@ -190,8 +191,8 @@ fn partners_of(
     let band = 1.5 * pp.eps;
     let reach = r + 2.0 * pp.r_max + 2.0 * pp.eps;
     let frames: Vec<Option<(V3, V3, V3)>> = (0..n).map(|k| frame(&cab.pts, k)).collect();
-    // Residual points near this cable: on no cable's tube, outside every tube; each given to its
-    // nearest vertex of this cable.
+    // Points near this cable that are on no other cable's tube (its own points stay: its circle is
+    // searched again), each given to the slab of its vertex.
     let mut per_v: Vec<Vec<[f64; 2]>> = vec![Vec::new(); n];
     for k in 0..n {
         let Some((t, u, v)) = frames[k] else { continue };
@@ -437,7 +438,9 @@ fn window_partner(q: &[[f64; 2]], r: f64, pp: &PairParams, rng: &mut crate::rng:
     if span < 0.9 || hole > 0.5 * span {
         return None;
     }
-    if line_rms(&inl) < 1.5 * rms.max(0.3 * eps) {
+    // RMS distance of the inliers to their total-least-squares line.
+    let line_rms = crate::contour::fit::fit_line(&inl, None).map_or(0.0, |(_, q)| q.rms);
+    if line_rms < 1.5 * rms.max(0.3 * eps) {
         return None;
     }
     // Hollow: few points inside the partner.
@@ -496,30 +499,6 @@ fn fit_tangent(q: &[[f64; 2]], a: &Circle, b0: &Circle, pp: &PairParams, c2: f64
         }
     }
     make(best.1, best.2)
-}
-
-/// RMS distance of points to their total-least-squares line.
-fn line_rms(p: &[[f64; 2]]) -> f64 {
-    if p.len() < 3 {
-        return 0.0;
-    }
-    let n = p.len() as f64;
-    let (mx, my) = (
-        p.iter().map(|a| a[0]).sum::<f64>() / n,
-        p.iter().map(|a| a[1]).sum::<f64>() / n,
-    );
-    let (mut sxx, mut sxy, mut syy) = (0.0, 0.0, 0.0);
-    for a in p {
-        let (dx, dy) = (a[0] - mx, a[1] - my);
-        sxx += dx * dx;
-        sxy += dx * dy;
-        syy += dy * dy;
-    }
-    // Smallest eigenvalue of the 2×2 scatter matrix.
-    let tr = sxx + syy;
-    let det = sxx * syy - sxy * sxy;
-    let l = 0.5 * tr - (0.25 * tr * tr - det).max(0.0).sqrt();
-    (l.max(0.0) / n).sqrt()
 }
 
 #[cfg(test)]

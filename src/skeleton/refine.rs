@@ -31,6 +31,17 @@ pub struct Refined {
     pub support: usize,
 }
 
+impl Refined {
+    /// The cable as input to another refinement (every vertex counted as measured).
+    pub fn to_raw(&self) -> RawCable {
+        RawCable {
+            measured: vec![true; self.pts.len()],
+            pts: self.pts.clone(),
+            radius: self.radius,
+        }
+    }
+}
+
 struct Work {
     pts: Vec<V3>,
     measured: Vec<bool>,
@@ -218,7 +229,7 @@ fn refine_one(w: &Work, per_v: &[Vec<usize>], pts: &[V3], rp: &RefineParams) -> 
     let good_arc = |q: &[[f64; 2]], c: &Circle, cl: f64| {
         let mut ang: Vec<f64> = q
             .iter()
-            .filter(|p| (((p[0] - c.c[0]).powi(2) + (p[1] - c.c[1]).powi(2)).sqrt() - c.r).abs() < cl)
+            .filter(|p| (norm2d(p[0] - c.c[0], p[1] - c.c[1]) - c.r).abs() < cl)
             .map(|p| (p[1] - c.c[1]).atan2(p[0] - c.c[0]))
             .collect();
         let (span, hole) = arc_stats(&mut ang);
@@ -265,6 +276,11 @@ fn refine_one(w: &Work, per_v: &[Vec<usize>], pts: &[V3], rp: &RefineParams) -> 
         }
         med
     };
+    // Start of a fixed-radius centre fit at section k: the free circle's centre where there is one.
+    let start = |k: usize, r: f64| Circle {
+        c: free[k].map_or([0.0, 0.0], |(c, _)| c.c),
+        r,
+    };
     // A slab over a touching pair gives free circles enveloping both cables' visible arcs, all
     // alike, so their median is the envelope's radius, not this cable's. When the median moved
     // away from the prior (the medial fits' radius on the first pass), keep whichever radius
@@ -280,10 +296,7 @@ fn refine_one(w: &Work, per_v: &[Vec<usize>], pts: &[V3], rp: &RefineParams) -> 
                     if q.len() < 8 {
                         return 0.0;
                     }
-                    let init = match free[k] {
-                        Some((c, _)) => Circle { c: c.c, r },
-                        None => Circle { c: [0.0, 0.0], r },
-                    };
+                    let init = start(k, r);
                     let c = fit_circle_geometric(q, init, clip(r), Some(r), 10)
                         .map(|f| f.0)
                         .unwrap_or(init);
@@ -312,14 +325,7 @@ fn refine_one(w: &Work, per_v: &[Vec<usize>], pts: &[V3], rp: &RefineParams) -> 
             if q.len() < 8 {
                 return None;
             }
-            let init = match free[k] {
-                Some((c, _)) => Circle { c: c.c, r: radius },
-                None => Circle {
-                    c: [0.0, 0.0],
-                    r: radius,
-                },
-            };
-            let (c, _, n_in) = fit_circle_geometric(q, init, clip(radius), Some(radius), 10)?;
+            let (c, _, n_in) = fit_circle_geometric(q, start(k, radius), clip(radius), Some(radius), 10)?;
             if n_in < 8 || c.c[0].hypot(c.c[1]) > 0.8 * radius || !good_arc(q, &c, clip(radius)) {
                 return None;
             }
