@@ -1,6 +1,6 @@
 //! The well kind from the outline's corners.
 //!
-//! The outline's long walls (lines of at least 10 cm and 3 % of the perimeter) are taken in order; the
+//! The outline's long walls (lines of at least 10 cm and 1.5 % of the perimeter) are taken in order; the
 //! turn between consecutive long walls (through any fillet arcs or short pieces between them) is a
 //! corner, convex when it turns left (the outline is counter-clockwise), reflex when it turns right.
 //! Turns under 25° are not corners; a turn counts as `round(|turn| / 90°)` corners (at least one),
@@ -62,12 +62,17 @@ fn angle(a: [f64; 2], b: [f64; 2]) -> f64 {
 
 /// The corners between the long walls of a closed outline, in order.
 pub fn corners(segments: &[Segment]) -> Vec<Corner> {
+    corners_with(segments, KIND_WALL_SHARE)
+}
+
+/// [`corners`] with long walls of at least `share` of the perimeter.
+fn corners_with(segments: &[Segment], share: f64) -> Vec<Corner> {
     let n = segments.len();
     if n < 2 {
         return Vec::new();
     }
     let perim: f64 = segments.iter().map(|s| s.length()).sum();
-    let min_len = long_wall_length(perim);
+    let min_len = long_wall_length(perim, share);
     let long: Vec<usize> = (0..n)
         .filter(|i| matches!(segments[*i], Segment::Line { .. }) && segments[*i].length() >= min_len)
         .collect();
@@ -115,9 +120,19 @@ pub const KIND_SIMPLIFY: f64 = 0.04;
 /// Share of the perimeter that must be long walls for the pieces to be read as they are.
 pub const KIND_MIN_WALL_SHARE: f64 = 0.6;
 
-/// The shortest line that is a long wall of an outline of perimeter `perim`: 10 cm and 3 % of it.
-fn long_wall_length(perim: f64) -> f64 {
-    (0.03 * perim).max(0.10)
+/// Share of the perimeter a line needs to be a long wall (with at least 10 cm). The short side
+/// walls of a cross's stub arm, shortened further by the fillets at its foot, are 2 % of a cross's
+/// perimeter on the samples (0.56 m of 27 m).
+const KIND_WALL_SHARE: f64 = 0.015;
+
+/// The same for the edges of a simplified polygon (the jagged-outline path of [`classify_kind`]),
+/// whose short edges are what is left of the jaggedness.
+const POLYGON_WALL_SHARE: f64 = 0.03;
+
+/// The shortest line that is a long wall of an outline of perimeter `perim`: 10 cm and `share` of
+/// it.
+fn long_wall_length(perim: f64, share: f64) -> f64 {
+    (share * perim).max(0.10)
 }
 
 /// The share of the outline's length in long walls (lines of at least 10 cm and 3 % of the
@@ -127,7 +142,7 @@ fn long_wall_share(segments: &[Segment]) -> f64 {
     if perim <= 0.0 {
         return 0.0;
     }
-    let min_len = long_wall_length(perim);
+    let min_len = long_wall_length(perim, POLYGON_WALL_SHARE);
     let long: f64 = segments
         .iter()
         .filter(|s| matches!(s, Segment::Line { .. }) && s.length() >= min_len)
@@ -160,10 +175,10 @@ pub fn classify_kind(contour: &[[f64; 2]], segments: &[Segment]) -> WellKind {
         let keep = super::vectorize::dp_closed(contour, KIND_SIMPLIFY);
         let simple = merge_straight(keep.iter().map(|&i| contour[i]).collect());
         if simple.len() >= 4 && simple.len() < contour.len() {
-            return classify_pieces(&edges(&simple));
+            return classify_pieces(&edges(&simple), POLYGON_WALL_SHARE);
         }
     }
-    classify_pieces(segs)
+    classify_pieces(segs, KIND_WALL_SHARE)
 }
 
 /// Drops vertices of a closed polygon where it turns by less than 10° (flattest first): a wall
@@ -198,8 +213,8 @@ fn edges(contour: &[[f64; 2]]) -> Vec<Segment> {
 }
 
 /// The kind from the corners between the long walls of `segs`.
-fn classify_pieces(segs: &[Segment]) -> WellKind {
-    let cs = corners(segs);
+fn classify_pieces(segs: &[Segment], share: f64) -> WellKind {
+    let cs = corners_with(segs, share);
     let min_turn = 25f64.to_radians();
     let quarter = std::f64::consts::FRAC_PI_2;
     // (convex?, units, turn)

@@ -331,6 +331,189 @@ fn merge_collinear(prims: &mut Vec<Prim>, l: &[[f64; 2]], tol: f64) {
     }
 }
 
+/// Merges neighbouring lines whose wall points are one straight wall: a robust line through the
+/// wall points of both holds most of each piece's points within their noise band. A wall can come
+/// out of the outline's segmentation as several lines that differ by a few degrees (one of them
+/// holding the start of a rounded corner, another a notch); the angle test of [`merge_collinear`]
+/// keeps them apart, and a corner between such fragments would be judged on a fragment's length.
+fn merge_consistent(prims: &mut Vec<Prim>, l: &[[f64; 2]]) {
+    let inliers = |line: &Line, pts: &[[f64; 2]], band: f64| {
+        pts.iter().filter(|q| line.side(**q).abs() <= band).count() as f64 / pts.len().max(1) as f64
+    };
+    let mut changed = true;
+    while changed && prims.len() > 3 {
+        changed = false;
+        let n = prims.len();
+        'pairs: for i in 0..n {
+            // The next piece, or the one after a short notch of up to three pieces (a cable or a
+            // bracket against the wall).
+            let mut notch = 0.0;
+            for skip in 0..=MAX_NOTCH_PIECES {
+                if n < 4 + skip {
+                    break;
+                }
+                let j = (i + 1 + skip) % n;
+                if skip > 0 {
+                    notch += rough_len(&prims[(i + skip) % n], l);
+                    if notch >= MAX_NOTCH {
+                        break;
+                    }
+                }
+                let (a, b) = (&prims[i], &prims[j]);
+                let (Geom::Line(la), Geom::Line(lb)) = (a.geom, b.geom) else {
+                    continue;
+                };
+                // A wall takes in a fragment; two fragments (short chords of a big rounded corner
+                // are all nearly straight) do not make a wall.
+                if a.walls < MIN_SUPPORT
+                    || b.walls < MIN_SUPPORT
+                    || rough_len(a, l).max(rough_len(b, l)) < LONG
+                    || dot(la.d, lb.d) < 10f64.to_radians().cos()
+                {
+                    continue;
+                }
+                let both: Vec<[f64; 2]> = a.support.iter().chain(b.support.iter()).copied().collect();
+                let Some(line) = fit_line_robust(&both, la.d, NOISE_FLOOR) else {
+                    continue;
+                };
+                let band = (2.5 * line_sigma(&la, &a.support).max(line_sigma(&lb, &b.support))).max(0.008);
+                if inliers(&line, &a.support, band) < 0.7
+                    || inliers(&line, &b.support, band) < 0.7
+                    || curved(&line, &both)
+                {
+                    continue;
+                }
+                // The notch's own wall points are not on this wall; its vertices are.
+                prims.rotate_left(i);
+                let last = prims.remove(1 + skip);
+                let add: usize = last.len + prims.drain(1..1 + skip).map(|p| p.len).sum::<usize>();
+                prims[0].len += add;
+                prims[0].support.extend(last.support);
+                refit_one(&mut prims[0], l);
+                changed = true;
+                break 'pairs;
+            }
+        }
+    }
+}
+
+/// A notch in a wall (pieces between two parts of one wall) is at most this many pieces and this
+/// long along the outline.
+const MAX_NOTCH_PIECES: usize = 3;
+const MAX_NOTCH: f64 = 0.4;
+
+/// The circle that `pts` lie on far closer than on `line` (a chord of a rounded corner), if any.
+fn bent(line: &Line, pts: &[[f64; 2]], max_r: f64) -> Option<Circle> {
+    let c = fit_circle_robust(pts, NOISE_FLOOR)?;
+    let mut res: Vec<f64> = pts.iter().map(|q| c.residual(*q).abs()).collect();
+    let k = res.len() / 2;
+    let sigma_c = 1.4826 * *res.select_nth_unstable_by(k, |a, b| a.total_cmp(b)).1;
+    let sigma_l = line_sigma(line, pts);
+    (c.r >= 0.05 && c.r <= max_r && sigma_l > NOISE_FLOOR && sigma_l > 2.0 * sigma_c.max(0.0015)).then_some(c)
+}
+
+/// `pts` are curved rather than straight along `line` (see [`bent`]; radius up to 5 m).
+fn curved(line: &Line, pts: &[[f64; 2]]) -> bool {
+    pts.len() >= 3 * MIN_SUPPORT && bent(line, pts, 5.0).is_some()
+}
+
+/// Lines whose wall points lie on a circle, far closer than on the line, are arcs: the outline's
+/// segmentation can cut a big rounded corner into chords, and a chord longer than a wall's minimum
+/// length would stand as a wall of its own between the two real ones.
+fn curved_to_arcs(prims: &mut [Prim], l: &[[f64; 2]], max_r: f64) {
+    for p in prims.iter_mut() {
+        let Geom::Line(line) = p.geom else { continue };
+        if p.walls < 3 * MIN_SUPPORT || rough_len(p, l) < LONG {
+            continue;
+        }
+        if let Some(c) = bent(&line, &p.support, max_r) {
+            let sw = swept(c.c, &piece_points(l, p.s, p.len));
+            p.geom = Geom::Arc(c, sw > 0.0);
+        }
+    }
+}
+
+/// How far inside a wall's line the floor's edge may stop where the wall itself is thinly scanned.
+const MAX_INSET: f64 = 0.1;
+
+/// Pieces that run just inside the extension of a well-supported wall, with the few wall points
+/// along them on that extension, are that wall. Far from every station a wall is scanned in
+/// scattered patches; between them the outline follows the floor's edge a few centimetres inside
+/// (the floor is seen at grazing angles there), and a line fitted to that edge would stand
+/// parallel to the wall, inside it. A step or pilaster of the wall hides the wall behind it, so
+/// it finds no wall points on the extension and stays.
+fn absorb_inset(prims: &mut Vec<Prim>, l: &[[f64; 2]], walls: &[[f64; 2]]) {
+    let step = walls.len().div_ceil(MAX_FIT_POINTS).max(1);
+    let mut changed = true;
+    while changed && prims.len() > 3 {
+        changed = false;
+        let n = prims.len();
+        'outer: for i in 0..n {
+            let a = &prims[i];
+            let Geom::Line(la) = a.geom else { continue };
+            if a.walls < 3 * MIN_SUPPORT || rough_len(a, l) < LONG {
+                continue;
+            }
+            let band = (2.5 * line_sigma(&la, &a.support)).max(0.008);
+            for next in [true, false] {
+                let j = if next { (i + 1) % n } else { (i + n - 1) % n };
+                let b = &prims[j];
+                let parallel = match b.geom {
+                    Geom::Line(lb) => dot(la.d, lb.d) >= 15f64.to_radians().cos(),
+                    Geom::Arc(..) => false,
+                };
+                // Only a line along the wall with far fewer wall points of its own per metre.
+                let len_b = rough_len(b, l);
+                if !parallel || b.walls as f64 / len_b.max(1e-9) >= 0.3 * a.walls as f64 / rough_len(a, l) {
+                    continue;
+                }
+                let verts = piece_points(l, b.s, b.len);
+                if verts.iter().any(|v| !(-band..=MAX_INSET).contains(&la.side(*v))) {
+                    continue;
+                }
+                let (t0, t1) = verts
+                    .iter()
+                    .map(|v| la.at(*v))
+                    .fold((f64::MAX, f64::MIN), |(lo, hi), t| (lo.min(t), hi.max(t)));
+                let found: Vec<[f64; 2]> = walls
+                    .iter()
+                    .step_by(step)
+                    .filter(|q| la.side(**q).abs() <= band && (t0..=t1).contains(&la.at(**q)))
+                    .copied()
+                    .collect();
+                let nb = (((t1 - t0) / OCCUPANCY_BIN).ceil() as usize).max(1);
+                let mut bins = vec![false; nb];
+                for q in &found {
+                    bins[(((la.at(*q) - t0) / OCCUPANCY_BIN) as usize).min(nb - 1)] = true;
+                }
+                let occupied = bins.iter().filter(|b| **b).count() as f64 / nb as f64;
+                if found.len() < 5 || occupied < 0.2 {
+                    continue;
+                }
+                // Merge the pair (rotated to the front so that the loop's order is kept).
+                let first = if next { i } else { j };
+                prims.rotate_left(first);
+                let second = prims.remove(1);
+                if next {
+                    prims[0].len += second.len;
+                } else {
+                    let wall = std::mem::replace(&mut prims[0], second);
+                    let len = prims[0].len + wall.len;
+                    prims[0] = Prim {
+                        len,
+                        s: prims[0].s,
+                        ..wall
+                    };
+                }
+                prims[0].support.extend(found);
+                refit_one(&mut prims[0], l);
+                changed = true;
+                break 'outer;
+            }
+        }
+    }
+}
+
 fn line_circle(line: &Line, c: &Circle) -> Vec<[f64; 2]> {
     let f = line.foot(c.c);
     let h2 = c.r * c.r - norm(sub(f, c.c)).powi(2);
@@ -416,10 +599,54 @@ fn line_sigma(line: &Line, pts: &[[f64; 2]]) -> f64 {
     1.4826 * *m
 }
 
+/// Length of the bins of [`occupancy`] (metres).
+const OCCUPANCY_BIN: f64 = 0.1;
+
+/// Share of a piece's length (in [`OCCUPANCY_BIN`] steps along its outline vertices) that has a
+/// supporting wall point nearest to it. A wall far from every station is thinly scanned but
+/// scanned all along; a gap in the walls (the floor's edge, a duct mouth) has next to nothing.
+fn occupancy(p: &Prim, l: &[[f64; 2]]) -> f64 {
+    if p.walls == 0 {
+        return 0.0;
+    }
+    let pts = piece_points(l, p.s, p.len);
+    let mut at = Vec::with_capacity(pts.len());
+    let mut total = 0.0;
+    at.push(0.0);
+    for w in pts.windows(2) {
+        total += metrics::dist(w[0], w[1]);
+        at.push(total);
+    }
+    if total <= 0.0 {
+        return 1.0;
+    }
+    let nb = ((total / OCCUPANCY_BIN).ceil() as usize).max(1);
+    let mut bins = vec![false; nb];
+    for q in &p.support {
+        // Position along the piece: the foot on the nearest of its outline edges.
+        let mut best = (f64::MAX, 0.0);
+        for (k, w) in pts.windows(2).enumerate() {
+            let d = metrics::point_segment_dist(*q, w[0], w[1]);
+            if d < best.0 {
+                let e = sub(w[1], w[0]);
+                let len2 = dot(e, e);
+                let t = if len2 > 0.0 {
+                    (dot(sub(*q, w[0]), e) / len2).clamp(0.0, 1.0)
+                } else {
+                    0.0
+                };
+                best = (d, at[k] + t * (at[k + 1] - at[k]));
+            }
+        }
+        bins[((best.1 / total * nb as f64) as usize).min(nb - 1)] = true;
+    }
+    bins.iter().filter(|b| **b).count() as f64 / nb as f64
+}
+
 /// Corners between long walls: the short pieces between two long lines are replaced by a fillet
 /// arc when the wall points near the lines' intersection leave both lines on the inner side of the
 /// turn (a rounded corner), else by nothing (a sharp corner at the intersection).
-fn corners_pass(prims: Vec<Prim>, l: &[[f64; 2]], tol: f64) -> Vec<Prim> {
+fn corners_pass(prims: Vec<Prim>, l: &[[f64; 2]], walls: &[[f64; 2]], tol: f64) -> Vec<Prim> {
     let typical_density = |prims: &[Prim]| {
         let mut dens: Vec<f64> = prims
             .iter()
@@ -439,7 +666,8 @@ fn corners_pass(prims: Vec<Prim>, l: &[[f64; 2]], tol: f64) -> Vec<Prim> {
     let mut lead = 0usize;
     for p in prims {
         let len = rough_len(&p, l);
-        let weak = p.walls < MIN_SUPPORT || (p.walls as f64) < 0.2 * typical * len;
+        let weak =
+            p.walls < MIN_SUPPORT || ((p.walls as f64) < 0.2 * typical * len && occupancy(&p, l) < 0.5);
         if weak {
             match kept.last_mut() {
                 Some(last) => last.len += p.len,
@@ -456,6 +684,9 @@ fn corners_pass(prims: Vec<Prim>, l: &[[f64; 2]], tol: f64) -> Vec<Prim> {
         last.len += lead;
     }
     merge_collinear(&mut kept, l, tol);
+    merge_consistent(&mut kept, l);
+    absorb_inset(&mut kept, l, walls);
+    merge_consistent(&mut kept, l);
     let prims = kept;
     let n = prims.len();
     let lens: Vec<f64> = prims.iter().map(|p| rough_len(p, l)).collect();
@@ -467,7 +698,7 @@ fn corners_pass(prims: Vec<Prim>, l: &[[f64; 2]], tol: f64) -> Vec<Prim> {
             lens[i] >= LONG
                 && matches!(prims[i].geom, Geom::Line(_))
                 && prims[i].walls >= MIN_SUPPORT
-                && prims[i].walls as f64 / lens[i] >= 0.2 * typical
+                && (prims[i].walls as f64 / lens[i] >= 0.2 * typical || occupancy(&prims[i], l) >= 0.5)
         })
         .collect();
     if long.iter().filter(|x| **x).count() < 3 {
@@ -520,6 +751,7 @@ fn corners_pass(prims: Vec<Prim>, l: &[[f64; 2]], tol: f64) -> Vec<Prim> {
                 let arc_len = c.r * cross(la.d, lb.d).atan2(dot(la.d, lb.d)).abs();
                 c.r >= 0.01
                     && cand.len() as f64 >= 0.15 * typical * arc_len
+                    && spread_along(c, *t1, *t2, off, &cand) >= FILLET_COVERAGE
                     && la.at(*t1) <= la.at(l[(prims[a].s + prims[a].len) % l.len()]) + reach
                     && metrics::dist(*t1, corner) <= reach
                     && metrics::dist(*t2, corner) <= reach
@@ -545,6 +777,35 @@ fn corners_pass(prims: Vec<Prim>, l: &[[f64; 2]], tol: f64) -> Vec<Prim> {
     }
     out
 }
+
+/// Share of a fillet's sweep (from tangent point `t1` to `t2`, without its ends within `off` of the
+/// lines) that has wall points on it: that part of the sweep is cut into [`COVERAGE_BINS`] equal
+/// parts, and a part counts when one of `pts` lies in it.
+/// A clump of clutter inside an unseen corner can fit a circle; a wall that really turns leaves
+/// points all along the turn (cable shadows may hide a part of it).
+fn spread_along(c: &Circle, t1: [f64; 2], t2: [f64; 2], off: f64, pts: &[[f64; 2]]) -> f64 {
+    let (a1, a2) = (sub(t1, c.c), sub(t2, c.c));
+    let sweep = cross(a1, a2).atan2(dot(a1, a2));
+    // Only the middle of the turn, farther than `off` from both lines, can hold candidates.
+    let end = (1.0 - off / c.r).clamp(-1.0, 1.0).acos();
+    let mid = sweep.abs() - 2.0 * end;
+    if mid < 1e-6 {
+        return 1.0;
+    }
+    let mut bins = [false; COVERAGE_BINS];
+    for q in pts {
+        let v = sub(*q, c.c);
+        let t = (cross(a1, v).atan2(dot(a1, v)) * sweep.signum() - end) / mid;
+        if (0.0..=1.0).contains(&t) {
+            bins[((t * COVERAGE_BINS as f64) as usize).min(COVERAGE_BINS - 1)] = true;
+        }
+    }
+    bins.iter().filter(|b| **b).count() as f64 / COVERAGE_BINS as f64
+}
+
+const COVERAGE_BINS: usize = 10;
+/// A fillet needs wall points on at least this share of its sweep.
+const FILLET_COVERAGE: f64 = 0.3;
 
 /// Builds the segments; `Err(i)` names a primitive that collapsed (to drop before retrying).
 fn build(prims: &mut [Prim], l: &[[f64; 2]], tol: f64) -> std::result::Result<Vec<Segment>, usize> {
@@ -714,7 +975,8 @@ pub(crate) fn vectorize(pts: &Prepared, outline: &[[f64; 2]], opts: &ContourOpti
     if prims.len() >= 2 {
         refit(&mut prims, &l, &pts.walls, opts.fit_band);
         merge_collinear(&mut prims, &l, tol);
-        prims = corners_pass(prims, &l, tol);
+        curved_to_arcs(&mut prims, &l, opts.max_arc_radius);
+        prims = corners_pass(prims, &l, &pts.walls, tol);
         let mut tries = 0;
         while prims.len() >= 2 && tries < 64 {
             tries += 1;
