@@ -599,6 +599,10 @@ fn line_sigma(line: &Line, pts: &[[f64; 2]]) -> f64 {
     1.4826 * *m
 }
 
+/// The longest run of weakly supported pieces that is taken for a gap in the walls (a duct mouth,
+/// a stretch hidden behind a cable rack) and dropped (metres).
+const MAX_WALL_GAP: f64 = 0.8;
+
 /// Length of the bins of [`occupancy`] (metres).
 const OCCUPANCY_BIN: f64 = 0.1;
 
@@ -664,10 +668,37 @@ fn corners_pass(prims: Vec<Prim>, l: &[[f64; 2]], walls: &[[f64; 2]], tol: f64) 
     let orig = prims.clone();
     let mut kept: Vec<Prim> = Vec::with_capacity(prims.len());
     let mut lead = 0usize;
-    for p in prims {
-        let len = rough_len(&p, l);
-        let weak =
-            p.walls < MIN_SUPPORT || ((p.walls as f64) < 0.2 * typical * len && occupancy(&p, l) < 0.5);
+    let mut weak: Vec<bool> = prims
+        .iter()
+        .map(|p| {
+            p.walls < MIN_SUPPORT
+                || ((p.walls as f64) < 0.2 * typical * rough_len(p, l) && occupancy(p, l) < 0.5)
+        })
+        .collect();
+    // A gap in the walls is short; a longer run of weak pieces is a part of the chamber that is
+    // barely scanned (a far arm), and the pieces are the best there is of it.
+    let n0 = prims.len();
+    if let Some(start) = weak.iter().position(|w| !w) {
+        let mut k = 0;
+        while k < n0 {
+            if !weak[(start + k) % n0] {
+                k += 1;
+                continue;
+            }
+            let run: Vec<usize> = (k..n0)
+                .map(|k| (start + k) % n0)
+                .take_while(|i| weak[*i])
+                .collect();
+            let len: f64 = run.iter().map(|i| rough_len(&prims[*i], l)).sum();
+            if len > MAX_WALL_GAP {
+                for i in &run {
+                    weak[*i] = false;
+                }
+            }
+            k += run.len();
+        }
+    }
+    for (p, weak) in prims.into_iter().zip(weak) {
         if weak {
             match kept.last_mut() {
                 Some(last) => last.len += p.len,
