@@ -433,87 +433,6 @@ fn curved_to_arcs(prims: &mut [Prim], l: &[[f64; 2]], max_r: f64) {
     }
 }
 
-/// How far inside a wall's line the floor's edge may stop where the wall itself is thinly scanned.
-const MAX_INSET: f64 = 0.1;
-
-/// Pieces that run just inside the extension of a well-supported wall, with the few wall points
-/// along them on that extension, are that wall. Far from every station a wall is scanned in
-/// scattered patches; between them the outline follows the floor's edge a few centimetres inside
-/// (the floor is seen at grazing angles there), and a line fitted to that edge would stand
-/// parallel to the wall, inside it. A step or pilaster of the wall hides the wall behind it, so
-/// it finds no wall points on the extension and stays.
-fn absorb_inset(prims: &mut Vec<Prim>, l: &[[f64; 2]], walls: &[[f64; 2]]) {
-    let step = walls.len().div_ceil(MAX_FIT_POINTS).max(1);
-    let mut changed = true;
-    while changed && prims.len() > 3 {
-        changed = false;
-        let n = prims.len();
-        'outer: for i in 0..n {
-            let a = &prims[i];
-            let Geom::Line(la) = a.geom else { continue };
-            if a.walls < 3 * MIN_SUPPORT || rough_len(a, l) < LONG {
-                continue;
-            }
-            let band = (2.5 * line_sigma(&la, &a.support)).max(0.008);
-            for next in [true, false] {
-                let j = if next { (i + 1) % n } else { (i + n - 1) % n };
-                let b = &prims[j];
-                let parallel = match b.geom {
-                    Geom::Line(lb) => dot(la.d, lb.d) >= 15f64.to_radians().cos(),
-                    Geom::Arc(..) => false,
-                };
-                // Only a line along the wall with far fewer wall points of its own per metre.
-                let len_b = rough_len(b, l);
-                if !parallel || b.walls as f64 / len_b.max(1e-9) >= 0.3 * a.walls as f64 / rough_len(a, l) {
-                    continue;
-                }
-                let verts = piece_points(l, b.s, b.len);
-                if verts.iter().any(|v| !(-band..=MAX_INSET).contains(&la.side(*v))) {
-                    continue;
-                }
-                let (t0, t1) = verts
-                    .iter()
-                    .map(|v| la.at(*v))
-                    .fold((f64::MAX, f64::MIN), |(lo, hi), t| (lo.min(t), hi.max(t)));
-                let found: Vec<[f64; 2]> = walls
-                    .iter()
-                    .step_by(step)
-                    .filter(|q| la.side(**q).abs() <= band && (t0..=t1).contains(&la.at(**q)))
-                    .copied()
-                    .collect();
-                let nb = (((t1 - t0) / OCCUPANCY_BIN).ceil() as usize).max(1);
-                let mut bins = vec![false; nb];
-                for q in &found {
-                    bins[(((la.at(*q) - t0) / OCCUPANCY_BIN) as usize).min(nb - 1)] = true;
-                }
-                let occupied = bins.iter().filter(|b| **b).count() as f64 / nb as f64;
-                if found.len() < 5 || occupied < 0.2 {
-                    continue;
-                }
-                // Merge the pair (rotated to the front so that the loop's order is kept).
-                let first = if next { i } else { j };
-                prims.rotate_left(first);
-                let second = prims.remove(1);
-                if next {
-                    prims[0].len += second.len;
-                } else {
-                    let wall = std::mem::replace(&mut prims[0], second);
-                    let len = prims[0].len + wall.len;
-                    prims[0] = Prim {
-                        len,
-                        s: prims[0].s,
-                        ..wall
-                    };
-                }
-                prims[0].support.extend(found);
-                refit_one(&mut prims[0], l);
-                changed = true;
-                break 'outer;
-            }
-        }
-    }
-}
-
 fn line_circle(line: &Line, c: &Circle) -> Vec<[f64; 2]> {
     let f = line.foot(c.c);
     let h2 = c.r * c.r - norm(sub(f, c.c)).powi(2);
@@ -650,7 +569,7 @@ fn occupancy(p: &Prim, l: &[[f64; 2]]) -> f64 {
 /// Corners between long walls: the short pieces between two long lines are replaced by a fillet
 /// arc when the wall points near the lines' intersection leave both lines on the inner side of the
 /// turn (a rounded corner), else by nothing (a sharp corner at the intersection).
-fn corners_pass(prims: Vec<Prim>, l: &[[f64; 2]], walls: &[[f64; 2]], tol: f64) -> Vec<Prim> {
+fn corners_pass(prims: Vec<Prim>, l: &[[f64; 2]], tol: f64) -> Vec<Prim> {
     let typical_density = |prims: &[Prim]| {
         let mut dens: Vec<f64> = prims
             .iter()
@@ -715,8 +634,6 @@ fn corners_pass(prims: Vec<Prim>, l: &[[f64; 2]], walls: &[[f64; 2]], tol: f64) 
         last.len += lead;
     }
     merge_collinear(&mut kept, l, tol);
-    merge_consistent(&mut kept, l);
-    absorb_inset(&mut kept, l, walls);
     merge_consistent(&mut kept, l);
     let prims = kept;
     let n = prims.len();
@@ -1007,7 +924,7 @@ pub(crate) fn vectorize(pts: &Prepared, outline: &[[f64; 2]], opts: &ContourOpti
         refit(&mut prims, &l, &pts.walls, opts.fit_band);
         merge_collinear(&mut prims, &l, tol);
         curved_to_arcs(&mut prims, &l, opts.max_arc_radius);
-        prims = corners_pass(prims, &l, &pts.walls, tol);
+        prims = corners_pass(prims, &l, tol);
         let mut tries = 0;
         while prims.len() >= 2 && tries < 64 {
             tries += 1;
