@@ -43,6 +43,8 @@ struct Prim {
     fillet: bool,
     /// How many wall points support it (0 when it stands on the outline's vertices only).
     walls: usize,
+    /// How many wall points the first assignment gave it, also when too few to fit to.
+    seen: usize,
 }
 
 /// Sampling step of arcs in the output polyline (metres).
@@ -142,6 +144,7 @@ fn segment_loop(l: &[[f64; 2]], tol: f64, max_r: f64) -> Vec<Prim> {
                 support: Vec::new(),
                 fillet: false,
                 walls: 0,
+                seen: 0,
             }
         })
         .collect();
@@ -269,6 +272,7 @@ fn refit(prims: &mut [Prim], l: &[[f64; 2]], walls: &[[f64; 2]], band: f64) {
         }
     }
     for p in prims.iter_mut() {
+        p.seen = p.support.len();
         refit_one(p, l);
     }
 }
@@ -315,6 +319,7 @@ fn merge_collinear(prims: &mut Vec<Prim>, l: &[[f64; 2]], tol: f64) {
                 {
                     let other = prims[j].clone();
                     prims[i].len += other.len;
+                    prims[i].seen += other.seen;
                     if prims[i].walls == 0 {
                         prims[i].support.clear();
                     }
@@ -608,8 +613,11 @@ fn corners_pass(prims: Vec<Prim>, l: &[[f64; 2]], tol: f64) -> Vec<Prim> {
                 .map(|k| (start + k) % n0)
                 .take_while(|i| weak[*i])
                 .collect();
+            // ... when it has wall points at all: behind a gap (a duct mouth, the shadow of a
+            // cable rack) the scan has none.
             let len: f64 = run.iter().map(|i| rough_len(&prims[*i], l)).sum();
-            if len > MAX_WALL_GAP {
+            let seen: usize = run.iter().map(|i| prims[*i].seen).sum();
+            if len > MAX_WALL_GAP && seen >= MIN_SUPPORT {
                 for i in &run {
                     weak[*i] = false;
                 }
@@ -713,6 +721,7 @@ fn corners_pass(prims: Vec<Prim>, l: &[[f64; 2]], tol: f64) -> Vec<Prim> {
                 len: len0,
                 geom: Geom::Arc(c, turn > 0.0),
                 walls: cand.len(),
+                seen: cand.len(),
                 support: cand,
                 fillet: true,
             }),
