@@ -350,8 +350,8 @@ fn merge_consistent(prims: &mut Vec<Prim>, l: &[[f64; 2]]) {
         changed = false;
         let n = prims.len();
         'pairs: for i in 0..n {
-            // The next piece, or the one after a short notch of up to three pieces (a cable or a
-            // bracket against the wall).
+            // The next piece, or the one after a notch of up to [`MAX_NOTCH_PIECES`] pieces (a
+            // cable, a bracket or a cable rack against the wall).
             let mut notch = 0.0;
             for skip in 0..=MAX_NOTCH_PIECES {
                 if n < 4 + skip {
@@ -403,9 +403,11 @@ fn merge_consistent(prims: &mut Vec<Prim>, l: &[[f64; 2]]) {
 }
 
 /// A notch in a wall (pieces between two parts of one wall) is at most this many pieces and this
-/// long along the outline.
-const MAX_NOTCH_PIECES: usize = 3;
-const MAX_NOTCH: f64 = 0.4;
+/// long along the outline. A rack with cables on a wall is 0.7–0.9 m of jagged outline; the two
+/// parts must still share one line through their wall points, so a step in a wall is no notch.
+/// (Sweep of 100 wells: 3 pieces / 0.4 m 69 meet every target, 8 / 1.0 m 78, 12 / 1.5 m 77.)
+const MAX_NOTCH_PIECES: usize = 8;
+const MAX_NOTCH: f64 = 1.0;
 
 /// The circle that `pts` lie on far closer than on `line` (a chord of a rounded corner), if any.
 fn bent(line: &Line, pts: &[[f64; 2]], max_r: f64) -> Option<Circle> {
