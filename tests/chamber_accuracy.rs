@@ -89,10 +89,37 @@ fn contour_iou_at_least_0_98_on_every_kind() {
     }
 }
 
-/// The full issue-3 contour targets. Not all met yet (Hausdorff ≤ 3 cm and the kind fail on about
-/// half the scans, see docs/accuracy.md): run with `--ignored`.
+/// Where the contour stands on the issue-3 targets, as a regression level: on 2026-12-18 (session
+/// 6) 10 of these 12 scans met every target (corner-s1 at 2 mm: a big rounded corner cut into
+/// short chords; cross-s1 at 2 mm: 5.4 cm at one corner), against 2 of 12 before. At least 10
+/// must keep meeting them, and every scan the Hausdorff distance of 30 cm.
 #[test]
-#[ignore = "Hausdorff <= 3 cm and kind not met on every scan yet; see docs/accuracy.md"]
+fn most_scans_meet_every_target() {
+    let rows = all_cases();
+    let t = Targets::default();
+    let met = rows.iter().filter(|m| m.failures(&t).is_empty()).count();
+    let missed: Vec<String> = rows
+        .iter()
+        .filter_map(|m| {
+            let f = m.failures(&t);
+            (!f.is_empty()).then(|| format!("{}: {}", m.name, f.join(", ")))
+        })
+        .collect();
+    assert!(
+        met >= 10,
+        "only {met} of {} scans meet every target:\n{}",
+        rows.len(),
+        missed.join("\n")
+    );
+    for m in &rows {
+        assert!(m.hausdorff <= 0.30, "{}: Hausdorff {:.3} m", m.name, m.hausdorff);
+    }
+}
+
+/// The full issue-3 contour targets. Not all met yet (2 of the 12 scans miss, see
+/// docs/accuracy.md): run with `--ignored`.
+#[test]
+#[ignore = "2 of the 12 scans miss a target yet; see docs/accuracy.md"]
 fn every_kind_meets_the_targets() {
     let rows = all_cases();
     let t = Targets::default();
