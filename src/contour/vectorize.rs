@@ -649,14 +649,16 @@ fn corners_pass(prims: Vec<Prim>, l: &[[f64; 2]], tol: f64) -> Vec<Prim> {
     let n = prims.len();
     let lens: Vec<f64> = prims.iter().map(|p| rough_len(p, l)).collect();
     let typical = typical_density(&prims);
-    // Long walls are lines; arcs and short pieces between two of them that meet at an angle are
-    // the corner's shape (a fillet or nothing).
+    // Long walls are lines with wall points along at least half of them; arcs and other pieces
+    // between two of them that meet at an angle are the corner's shape (a fillet or nothing). A
+    // chord across a corner no station saw has wall points at its two ends only, and a line
+    // fitted across a thinly scanned stretch has them in a few patches: neither is a wall.
     let long: Vec<bool> = (0..n)
         .map(|i| {
             lens[i] >= LONG
                 && matches!(prims[i].geom, Geom::Line(_))
                 && prims[i].walls >= MIN_SUPPORT
-                && (prims[i].walls as f64 / lens[i] >= 0.2 * typical || occupancy(&prims[i], l) >= 0.5)
+                && occupancy(&prims[i], l) >= 0.5
         })
         .collect();
     if long.iter().filter(|x| **x).count() < 3 {
