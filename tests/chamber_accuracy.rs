@@ -2,7 +2,7 @@
 //! every kind, several seeds, 2–5 mm range noise.
 
 use rayon::prelude::*;
-use wellbim::eval::{evaluate, markdown_table, Metrics, Targets};
+use wellbim::eval::{evaluate, markdown_table, missed_targets, Metrics, Targets};
 use wellbim::pipeline::{reconstruct, ReconstructOptions, Source};
 use wellbim::sample::{generate, SampleOptions};
 use wellbim::{Progress, WellKind};
@@ -96,15 +96,8 @@ fn contour_iou_at_least_0_98_on_every_kind() {
 #[test]
 fn most_scans_meet_every_target() {
     let rows = all_cases();
-    let t = Targets::default();
-    let met = rows.iter().filter(|m| m.failures(&t).is_empty()).count();
-    let missed: Vec<String> = rows
-        .iter()
-        .filter_map(|m| {
-            let f = m.failures(&t);
-            (!f.is_empty()).then(|| format!("{}: {}", m.name, f.join(", ")))
-        })
-        .collect();
+    let missed = missed_targets(&rows, &Targets::default());
+    let met = rows.len() - missed.len();
     assert!(
         met >= 10,
         "only {met} of {} scans meet every target:\n{}",
@@ -122,14 +115,7 @@ fn most_scans_meet_every_target() {
 #[ignore = "2 of the 12 scans miss a target yet; see docs/accuracy.md"]
 fn every_kind_meets_the_targets() {
     let rows = all_cases();
-    let t = Targets::default();
-    let failed: Vec<String> = rows
-        .iter()
-        .filter_map(|m| {
-            let f = m.failures(&t);
-            (!f.is_empty()).then(|| format!("{}: {}", m.name, f.join(", ")))
-        })
-        .collect();
+    let failed = missed_targets(&rows, &Targets::default());
     assert!(failed.is_empty(), "targets missed:\n{}", failed.join("\n"));
 }
 

@@ -3,7 +3,7 @@
 use super::Output;
 use std::path::PathBuf;
 use wellbim::eval::dir::evaluate_dir;
-use wellbim::eval::{markdown_table, Targets};
+use wellbim::eval::{markdown_table, missed_targets, Targets};
 use wellbim::io::atomic::write_atomic;
 use wellbim::pipeline::ReconstructOptions;
 
@@ -37,14 +37,7 @@ pub fn run(args: Args, out: &Output) -> anyhow::Result<()> {
         })?;
         out.note(&format!("wrote {}", path.display()));
     }
-    let t = Targets::default();
-    let failures: Vec<String> = rows
-        .iter()
-        .filter_map(|m| {
-            let f = m.failures(&t);
-            (!f.is_empty()).then(|| format!("{}: {}", m.name, f.join(", ")))
-        })
-        .collect();
+    let failures = missed_targets(&rows, &Targets::default());
     out.emit(&rows, || {
         let mut s = table.clone();
         if failures.is_empty() {

@@ -101,6 +101,16 @@ impl Metrics {
     }
 }
 
+/// One line per scan that misses a target: `NAME: target, target, ...` (empty = all met).
+pub fn missed_targets(rows: &[Metrics], t: &Targets) -> Vec<String> {
+    rows.iter()
+        .filter_map(|m| {
+            let f = m.failures(t);
+            (!f.is_empty()).then(|| format!("{}: {}", m.name, f.join(", ")))
+        })
+        .collect()
+}
+
 fn polygon(ring: &[[f64; 2]]) -> Polygon<f64> {
     Polygon::new(
         LineString::from(
