@@ -341,7 +341,7 @@ fn merge_collinear(prims: &mut Vec<Prim>, l: &[[f64; 2]], tol: f64) {
 /// out of the outline's segmentation as several lines that differ by a few degrees (one of them
 /// holding the start of a rounded corner, another a notch); the angle test of [`merge_collinear`]
 /// keeps them apart, and a corner between such fragments would be judged on a fragment's length.
-fn merge_consistent(prims: &mut Vec<Prim>, l: &[[f64; 2]]) {
+fn merge_consistent(prims: &mut Vec<Prim>, l: &[[f64; 2]], max_r: f64) {
     let inliers = |line: &Line, pts: &[[f64; 2]], band: f64| {
         pts.iter().filter(|q| line.side(**q).abs() <= band).count() as f64 / pts.len().max(1) as f64
     };
@@ -384,7 +384,7 @@ fn merge_consistent(prims: &mut Vec<Prim>, l: &[[f64; 2]]) {
                 let band = (2.5 * line_sigma(&la, &a.support).max(line_sigma(&lb, &b.support))).max(0.008);
                 if inliers(&line, &a.support, band) < 0.7
                     || inliers(&line, &b.support, band) < 0.7
-                    || curved(&line, &both)
+                    || curved(&line, &both, max_r)
                 {
                     continue;
                 }
@@ -419,9 +419,9 @@ fn bent(line: &Line, pts: &[[f64; 2]], max_r: f64) -> Option<Circle> {
     (c.r >= 0.05 && c.r <= max_r && sigma_l > NOISE_FLOOR && sigma_l > 2.0 * sigma_c.max(0.0015)).then_some(c)
 }
 
-/// `pts` are curved rather than straight along `line` (see [`bent`]; radius up to 5 m).
-fn curved(line: &Line, pts: &[[f64; 2]]) -> bool {
-    pts.len() >= 3 * MIN_SUPPORT && bent(line, pts, 5.0).is_some()
+/// `pts` are curved rather than straight along `line` (see [`bent`]; radius up to `max_r`).
+fn curved(line: &Line, pts: &[[f64; 2]], max_r: f64) -> bool {
+    pts.len() >= 3 * MIN_SUPPORT && bent(line, pts, max_r).is_some()
 }
 
 /// Lines whose wall points lie on a circle, far closer than on the line, are arcs: the outline's
@@ -576,7 +576,7 @@ fn occupancy(p: &Prim, l: &[[f64; 2]]) -> f64 {
 /// Corners between long walls: the short pieces between two long lines are replaced by a fillet
 /// arc when the wall points near the lines' intersection leave both lines on the inner side of the
 /// turn (a rounded corner), else by nothing (a sharp corner at the intersection).
-fn corners_pass(prims: Vec<Prim>, l: &[[f64; 2]], tol: f64) -> Vec<Prim> {
+fn corners_pass(prims: Vec<Prim>, l: &[[f64; 2]], tol: f64, max_r: f64) -> Vec<Prim> {
     let typical_density = |prims: &[Prim]| {
         let mut dens: Vec<f64> = prims
             .iter()
@@ -644,7 +644,7 @@ fn corners_pass(prims: Vec<Prim>, l: &[[f64; 2]], tol: f64) -> Vec<Prim> {
         last.len += lead;
     }
     merge_collinear(&mut kept, l, tol);
-    merge_consistent(&mut kept, l);
+    merge_consistent(&mut kept, l, max_r);
     let prims = kept;
     let n = prims.len();
     let lens: Vec<f64> = prims.iter().map(|p| rough_len(p, l)).collect();
@@ -937,7 +937,7 @@ pub(crate) fn vectorize(pts: &Prepared, outline: &[[f64; 2]], opts: &ContourOpti
         refit(&mut prims, &l, &pts.walls, opts.fit_band);
         merge_collinear(&mut prims, &l, tol);
         curved_to_arcs(&mut prims, &l, opts.max_arc_radius);
-        prims = corners_pass(prims, &l, tol);
+        prims = corners_pass(prims, &l, tol, opts.max_arc_radius);
         let mut tries = 0;
         while prims.len() >= 2 && tries < 64 {
             tries += 1;
