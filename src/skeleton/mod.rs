@@ -326,9 +326,12 @@ pub fn prepare_cables(interior: &PointCloud, ctx: &CableContext, opts: &CableOpt
         // Neighbourhood radius from density: long enough along a cable for its direction and to
         // hold about two dozen points, within physical bounds.
         let rho = (1.2 * d24).clamp((2.0 * opts.min_radius).max(0.1), (2.5 * opts.max_radius).max(0.2));
-        let seed_grid = (1.5 * voxel).max(0.5 * spacing.min(0.03)).max(0.01);
-        // One seed per seed-grid cell: on a cable seen at 1–2 cm spacing that is about every
-        // point; dense patches (bracket plates, near-scanner cable stretches) are thinned.
+        let seed_grid = (1.5 * voxel)
+            .max(0.5 * spacing.min(0.03))
+            .max(2.0 * opts.min_radius);
+        // One seed per seed-grid cell, at least the smallest cable's diameter (2 r_min): two seeds
+        // closer than that along a cable give nearly the same medial point, and seeding every
+        // 1 cm point cost half as much again with no better cables (docs/algorithms/cables.md).
         let seeds: Vec<usize> = prep::voxel_representatives(&pts, seed_grid);
         let mut fp = fit::FitParams {
             rho,
