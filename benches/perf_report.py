@@ -142,20 +142,22 @@ def main():
         p("The whole pipeline (chamber + cables) on the same files, scored against the sample's truth")
         p("(`eval::cables::cable_metrics`; errors in mm). Accuracy does not drop with more points.")
         p("")
-        p("| points | kind | height error mm | cables found / true | centreline median error mm | "
-          "min coverage | max radius error mm | ghost fraction |")
-        p("|---:|---|---:|---:|---:|---:|---:|---:|")
+        p("| points | kind | contour IoU | contour Hausdorff cm | height error mm | cables found / true | "
+          "centreline median error mm | min coverage | max radius error mm | ghost fraction |")
+        p("|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|")
         def num(v, scale=1.0, digits=2):
             return "–" if v is None else f"{v * scale:.{digits}f}"
         for n, x in acc:
             m = x["cables_accuracy"]
-            p(f"| {n:,} | {x['kind']} | {num(x['chamber_height_error'], 1e3, 1)} | "
+            p(f"| {n:,} | {x['kind']} | {num(x.get('contour_iou'), 1.0, 4)} | "
+              f"{num(x.get('contour_hausdorff'), 1e2)} | {num(x['chamber_height_error'], 1e3, 1)} | "
               f"{x['cables_found']} / {x['cables_truth']} | {num(m['median_error'], 1e3)} | "
               f"{num(m['min_coverage'])} | {num(m['max_radius_error'], 1e3)} | "
               f"{num(m['ghost_fraction'], 1.0, 3)} |")
         p("")
-        p("The floor-contour metrics (IoU, Hausdorff) of the same runs are `wellbim eval DIR` on the")
-        p("sample directories; the contour stage is issue 3's.")
+        p("`tests/full_resolution.rs` asserts it on every `cargo test`: the same wells at 60k, 1M and")
+        p("10M points, every issue-3 contour target at each size, and at full resolution cable coverage,")
+        p("ghosts and count no worse than at 60k, median centreline and radius errors within 5 mm.")
         p("")
     p("## Targets (issue 7)")
     p("")

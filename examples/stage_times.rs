@@ -210,7 +210,10 @@ fn main() -> anyhow::Result<()> {
         });
         let r = r?;
         let m = wellbim::eval::cables::cable_metrics(&r.cables, &truth.cables);
+        let c = wellbim::eval::evaluate(&path.display().to_string(), &r, &truth);
         accuracy = serde_json::json!({
+            "contour_iou": c.iou,
+            "contour_hausdorff": c.hausdorff,
             "whole_pipeline_ms": tm.0,
             "whole_pipeline_cpu_ms": tm.1,
             "cables_found": r.cables.len(),
