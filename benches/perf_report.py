@@ -222,8 +222,21 @@ def main():
     p("  extension (`CablePrep::complete`) follow the contour. The footprint's distance transforms run")
     p("  the binary first pass as two sweeps down and up the columns, without transposes. Stage times in")
     p("  the reconstruction JSON are each stage's own time, so contour + cables can exceed their wall time.")
-    p("- Where the time goes: the cables stage (`src/skeleton`, issue 4) is about 40 % of a 60k run")
-    p("  and 15 % of a 10M run (compare the `--no-cables` rows); its per-seed circle fits are the largest part.")
+    def cable_share(n):
+        w = rows.get(f"reconstruct {n}")
+        o = rows.get(f"reconstruct --no-cables {n}")
+        if not w or not o:
+            return None
+        cw = statistics.median(r["cpu_s"] for r in w)
+        co = statistics.median(r["cpu_s"] for r in o)
+        return 100.0 * (cw - co) / cw if cw > 0 else None
+
+    shares = [(n, cable_share(n)) for n in [s for s in a.whole.split() if s]]
+    shares = [f"{sh:.0f} % at {int(n):,} points" for n, sh in shares if sh is not None]
+    if shares:
+        p("- Where the time goes: the cables stage's share of the whole process's CPU time (`src/skeleton`,")
+        p(f"  issue 4; the `--no-cables` rows against the others): {', '.join(shares)}.")
+        p("  Its per-seed circle fits are the largest part (docs/algorithms/cables.md, Speed).")
     p("")
     print("\n".join(out))
 
