@@ -129,3 +129,18 @@ fn mostly_hidden_floor_is_found() {
     assert!(m.floor_error <= 0.01 && m.height_error <= 0.01, "{m:?}");
     assert!(m.iou >= 0.99, "IoU {}", m.iou);
 }
+
+/// Corners rounded with a big fillet (0.58–0.69 m on corner seeds 7, 13, 19 and 25): the outline's
+/// segmentation cuts the fillet into arcs and chords of different radii; one chord used to stand
+/// as a wall of its own, splitting the corner into two sharp ones (up to 15.5 cm off, or the well
+/// read as irregular). They must come out as the one fillet.
+#[test]
+fn big_fillets_are_one_arc() {
+    let noise = SampleOptions::default().noise;
+    let rows: Vec<Metrics> = [7u64, 13, 19, 25]
+        .par_iter()
+        .map(|&s| run(WellKind::Corner, s, noise))
+        .collect();
+    let missed = missed_targets(&rows, &Targets::default());
+    assert!(missed.is_empty(), "{}", missed.join("\n"));
+}

@@ -440,6 +440,79 @@ fn curved_to_arcs(prims: &mut [Prim], l: &[[f64; 2]], max_r: f64) {
     }
 }
 
+/// Robust standard deviation of the support's distances from a circle.
+fn circle_sigma(c: &Circle, pts: &[[f64; 2]]) -> f64 {
+    if pts.is_empty() {
+        return 0.0;
+    }
+    let mut r: Vec<f64> = pts.iter().map(|p| c.residual(*p).abs()).collect();
+    let k = r.len() / 2;
+    let (_, m, _) = r.select_nth_unstable_by(k, |a, b| a.total_cmp(b));
+    1.4826 * *m
+}
+
+/// Merges an arc with a neighbouring arc or line when the wall points of both lie on one circle:
+/// the outline's segmentation cuts a big rounded corner into several arcs and chords of different
+/// radii, and a chord that is long enough would stand as a wall of its own and split the corner in
+/// two (a 0.7 m fillet came out as two sharp corners). One circle must hold ≥ 70 % of each piece's
+/// points within their noise band, and the points of both must be curved, not straight.
+fn merge_arcs(prims: &mut Vec<Prim>, l: &[[f64; 2]], max_r: f64) {
+    let own_sigma = |p: &Prim| match p.geom {
+        Geom::Line(line) => line_sigma(&line, &p.support),
+        Geom::Arc(c, _) => circle_sigma(&c, &p.support),
+    };
+    let mut changed = true;
+    while changed && prims.len() > 3 {
+        changed = false;
+        let n = prims.len();
+        for i in 0..n {
+            let j = (i + 1) % n;
+            let (a, b) = (&prims[i], &prims[j]);
+            let arcs = matches!(a.geom, Geom::Arc(..)) as usize + matches!(b.geom, Geom::Arc(..)) as usize;
+            if arcs == 0 || a.fillet || b.fillet || a.walls < MIN_SUPPORT || b.walls < MIN_SUPPORT {
+                continue;
+            }
+            let both: Vec<[f64; 2]> = a.support.iter().chain(b.support.iter()).copied().collect();
+            let Some(c) = fit_circle_robust(&both, NOISE_FLOOR) else {
+                continue;
+            };
+            if c.r < 0.05 || c.r > max_r {
+                continue;
+            }
+            // The circle fits both about as well as the better fitting piece fits itself: a wall
+            // and a corner's arc also leave most points near some big circle, but a looser one.
+            let (sa, sb) = (own_sigma(a), own_sigma(b));
+            if circle_sigma(&c, &both) > 1.25 * sa.min(sb).max(NOISE_FLOOR) {
+                continue;
+            }
+            let band = (2.5 * sa.max(sb)).max(0.008);
+            let on = |pts: &[[f64; 2]]| {
+                pts.iter().filter(|q| c.residual(**q).abs() <= band).count() as f64 / pts.len().max(1) as f64
+            };
+            if on(&a.support) < 0.7 || on(&b.support) < 0.7 {
+                continue;
+            }
+            let Some((line, _)) = fit_line(&both, None) else {
+                continue;
+            };
+            if bent(&line, &both, max_r).is_none() {
+                continue;
+            }
+            let other = prims.remove(j);
+            let i = if j < i { i - 1 } else { i };
+            let p = &mut prims[i];
+            p.len += other.len;
+            p.seen += other.seen;
+            p.walls += other.walls;
+            p.support.extend(other.support);
+            let sw = swept(c.c, &piece_points(l, p.s, p.len));
+            p.geom = Geom::Arc(c, sw > 0.0);
+            changed = true;
+            break;
+        }
+    }
+}
+
 fn line_circle(line: &Line, c: &Circle) -> Vec<[f64; 2]> {
     let f = line.foot(c.c);
     let h2 = c.r * c.r - norm(sub(f, c.c)).powi(2);
@@ -937,6 +1010,7 @@ pub(crate) fn vectorize(pts: &Prepared, outline: &[[f64; 2]], opts: &ContourOpti
         refit(&mut prims, &l, &pts.walls, opts.fit_band);
         merge_collinear(&mut prims, &l, tol);
         curved_to_arcs(&mut prims, &l, opts.max_arc_radius);
+        merge_arcs(&mut prims, &l, opts.max_arc_radius);
         prims = corners_pass(prims, &l, tol, opts.max_arc_radius);
         let mut tries = 0;
         while prims.len() >= 2 && tries < 64 {
