@@ -99,10 +99,11 @@ fn compare(base: &Run, full: &Run, failures: &mut Vec<String>) {
             f.found_count, f.true_count, b.found_count
         ));
     }
-    if !(f.median_error <= 0.005) {
+    if f.median_error.is_nan() || f.median_error > 0.005 {
         failures.push(format!("{name}: median centreline error {:.4} m", f.median_error));
     }
-    if !(median_radius_error(f) <= 0.005) {
+    let dr = median_radius_error(f);
+    if dr.is_nan() || dr > 0.005 {
         failures.push(format!(
             "{name}: median radius error {:.4} m",
             median_radius_error(f)
