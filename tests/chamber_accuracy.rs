@@ -144,3 +144,13 @@ fn big_fillets_are_one_arc() {
     let missed = missed_targets(&rows, &Targets::default());
     assert!(missed.is_empty(), "{}", missed.join("\n"));
 }
+
+/// Clutter in the sharp far corner of a well-scanned arm (cross seed 22: 25 points where the two
+/// walls have 530 and 1100 per metre) fitted a 0.48 m fillet, 19.7 cm inside the corner. A fillet
+/// between two well-scanned walls needs wall points along it at a density like theirs.
+#[test]
+fn clutter_in_a_sharp_corner_is_no_fillet() {
+    let m = run(WellKind::Cross, 22, SampleOptions::default().noise);
+    let missed = m.failures(&Targets::default());
+    assert!(missed.is_empty(), "{}: {}", m.name, missed.join(", "));
+}

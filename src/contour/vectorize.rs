@@ -777,13 +777,18 @@ fn corners_pass(prims: Vec<Prim>, l: &[[f64; 2]], tol: f64, max_r: f64) -> Vec<P
             .collect();
         let s0 = shorts.first().map(|i| prims[*i].s).unwrap_or(prims[b].s);
         let len0: usize = shorts.iter().map(|i| prims[*i].len).sum();
+        // Wall points per metre of the thinner of the two walls.
+        let local =
+            (prims[a].walls as f64 / lens[a].max(1e-9)).min(prims[b].walls as f64 / lens[b].max(1e-9));
         let fillet = if cand.len() >= 8 {
             let r0 = fit_circle(&cand).map(|c| c.0.r).unwrap_or(0.1).min(reach);
             fit_fillet(&la, &lb, &cand, r0, NOISE_FLOOR).filter(|(c, t1, t2)| {
-                // Wall points along it as on a wall (at least 15 % of the typical density).
+                // Wall points along it as on a wall: at least 15 % of the typical density, or of
+                // the density of its two walls when both are scanned better than that (clutter at
+                // the far corner of a well-scanned arm fitted a 0.48 m fillet with 25 points).
                 let arc_len = c.r * cross(la.d, lb.d).atan2(dot(la.d, lb.d)).abs();
                 c.r >= 0.01
-                    && cand.len() as f64 >= 0.15 * typical * arc_len
+                    && cand.len() as f64 >= 0.15 * typical.max(local) * arc_len
                     && spread_along(c, *t1, *t2, off, &cand) >= FILLET_COVERAGE
                     && la.at(*t1) <= la.at(l[(prims[a].s + prims[a].len) % l.len()]) + reach
                     && metrics::dist(*t1, corner) <= reach
