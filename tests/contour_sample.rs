@@ -68,10 +68,13 @@ fn one(kind: WellKind, seed: u64) -> Result<(), String> {
     }
 }
 
-/// Known state (see the contour report): 7 of the 12 pass every target; corner s1, tee s1–s3 and
-/// cross s1 miss some (Hausdorff 3.3–64 cm). Run with `--ignored` to see the table.
+/// Known state (2026-12-18, session 7): 8 of the 12 pass every target; straight s2 (38 cm), corner
+/// s1 (64 cm, irregular), cross s1 (5.4 cm) and cross s2 (3.8 cm) miss. This input is the raw
+/// labelled points, without the footprint completion the pipeline gives the contour (through the
+/// pipeline 10 of the same 12 meet every target: tests/chamber_accuracy.rs). Run with `--ignored`
+/// to see the table.
 #[test]
-#[ignore = "5 of 12 sample wells still miss the 3 cm targets"]
+#[ignore = "4 of 12 sample wells still miss the 3 cm targets from raw labelled points"]
 fn sample_kinds_and_seeds() {
     let mut failures = Vec::new();
     for kind in WellKind::SAMPLE_KINDS {
