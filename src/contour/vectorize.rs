@@ -797,6 +797,33 @@ fn corners_pass(prims: Vec<Prim>, l: &[[f64; 2]], tol: f64, max_r: f64) -> Vec<P
         } else {
             None
         };
+        // A reflex corner (the chamber's floor wraps around it) that no wall point shows rounded:
+        // its sharp point P lies on the chamber's side of the real wall, in the open. Where the
+        // scan saw the floor there, the outline (floor and walls) runs around P on the wall's
+        // side, and its vertices are the rounding's evidence; a sharp reflex corner leaves the
+        // outline on the two lines.
+        let fillet = fillet.or_else(|| {
+            if turn > 0.0 {
+                return None;
+            }
+            let near: Vec<[f64; 2]> = l
+                .iter()
+                .copied()
+                .filter(|q| {
+                    metrics::dist(*q, corner) <= reach && turn * la.side(*q) > off && turn * lb.side(*q) > off
+                })
+                .collect();
+            if near.len() < 2 {
+                return None;
+            }
+            let r0 = fit_circle(&near).map(|c| c.0.r).unwrap_or(0.1).min(reach);
+            fit_fillet(&la, &lb, &near, r0, NOISE_FLOOR).filter(|(c, t1, t2)| {
+                c.r >= 0.01
+                    && near.iter().all(|q| c.residual(*q).abs() <= 2.0 * tol)
+                    && metrics::dist(*t1, corner) <= reach
+                    && metrics::dist(*t2, corner) <= reach
+            })
+        });
         match fillet {
             Some((c, _, _)) => out.push(Prim {
                 s: s0,
