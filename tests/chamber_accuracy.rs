@@ -164,3 +164,13 @@ fn a_reflex_corner_follows_the_floor_seen_around_it() {
     let missed = m.failures(&Targets::default());
     assert!(missed.is_empty(), "{}: {}", m.name, missed.join(", "));
 }
+
+/// A corner no station saw (corner seed 5) is closed by its two walls. The short chord the alpha
+/// outline draws across it gets wall points only from the ends of those two walls, which used to
+/// make it count as a wall of its own (17.1 cm off).
+#[test]
+fn a_chord_across_an_unseen_corner_is_no_wall() {
+    let m = run(WellKind::Corner, 5, SampleOptions::default().noise);
+    let missed = m.failures(&Targets::default());
+    assert!(missed.is_empty(), "{}: {}", m.name, missed.join(", "));
+}

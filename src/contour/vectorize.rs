@@ -646,6 +646,31 @@ fn occupancy(p: &Prim, l: &[[f64; 2]]) -> f64 {
     bins.iter().filter(|b| **b).count() as f64 / nb as f64
 }
 
+/// Share of piece `i`'s wall points that are not on the line of a neighbouring piece (within its
+/// noise band, ≥ 8 mm). A chord across a corner nobody saw gets only the ends of its two walls.
+fn own_share(prims: &[Prim], i: usize) -> f64 {
+    let n = prims.len();
+    let p = &prims[i];
+    if p.support.is_empty() || n < 3 {
+        return 1.0;
+    }
+    let lines: Vec<(Line, f64)> = [(i + n - 1) % n, (i + 1) % n]
+        .iter()
+        .filter_map(|&j| match prims[j].geom {
+            Geom::Line(line) if prims[j].walls >= MIN_SUPPORT => {
+                Some((line, (2.5 * line_sigma(&line, &prims[j].support)).max(0.008)))
+            }
+            _ => None,
+        })
+        .collect();
+    let own = p
+        .support
+        .iter()
+        .filter(|q| lines.iter().all(|(line, band)| line.side(**q).abs() > *band))
+        .count();
+    own as f64 / p.support.len() as f64
+}
+
 /// Corners between long walls: the short pieces between two long lines are replaced by a fillet
 /// arc when the wall points near the lines' intersection leave both lines on the inner side of the
 /// turn (a rounded corner), else by nothing (a sharp corner at the intersection).
@@ -732,6 +757,7 @@ fn corners_pass(prims: Vec<Prim>, l: &[[f64; 2]], tol: f64, max_r: f64) -> Vec<P
                 && matches!(prims[i].geom, Geom::Line(_))
                 && prims[i].walls >= MIN_SUPPORT
                 && occupancy(&prims[i], l) >= 0.5
+                && own_share(&prims, i) >= 0.5
         })
         .collect();
     if long.iter().filter(|x| **x).count() < 3 {
