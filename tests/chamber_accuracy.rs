@@ -155,14 +155,17 @@ fn clutter_in_a_sharp_corner_is_no_fillet() {
     assert!(missed.is_empty(), "{}: {}", m.name, missed.join(", "));
 }
 
-/// A reflex corner whose rounding no wall point shows (cross seed 12): its sharp point lies in the
-/// open, 7.5 cm into the chamber. The outline of the floor seen around it is the evidence of the
-/// rounding, and the fillet is fitted to it.
+/// A reflex corner whose rounding no wall point shows (cross seeds 12 and 8): its sharp point lies
+/// in the open, 7.5 and 5.7 cm into the chamber. The outline of the floor seen around it is the
+/// evidence of the rounding, and the fillet is fitted to it.
 #[test]
 fn a_reflex_corner_follows_the_floor_seen_around_it() {
-    let m = run(WellKind::Cross, 12, SampleOptions::default().noise);
-    let missed = m.failures(&Targets::default());
-    assert!(missed.is_empty(), "{}: {}", m.name, missed.join(", "));
+    let rows: Vec<Metrics> = [12u64, 8]
+        .par_iter()
+        .map(|&s| run(WellKind::Cross, s, SampleOptions::default().noise))
+        .collect();
+    let missed = missed_targets(&rows, &Targets::default());
+    assert!(missed.is_empty(), "{}", missed.join("\n"));
 }
 
 /// A corner no station saw (corner seed 5) is closed by its two walls. The short chord the alpha

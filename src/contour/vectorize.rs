@@ -832,11 +832,16 @@ fn corners_pass(prims: Vec<Prim>, l: &[[f64; 2]], tol: f64, max_r: f64) -> Vec<P
             if turn > 0.0 {
                 return None;
             }
+            // The outline's vertices are smoothed grid centroids, not noisy wall points: the
+            // lines' noise band does not apply to them.
+            let off_outline = 1.5 * tol;
             let near: Vec<[f64; 2]> = l
                 .iter()
                 .copied()
                 .filter(|q| {
-                    metrics::dist(*q, corner) <= reach && turn * la.side(*q) > off && turn * lb.side(*q) > off
+                    metrics::dist(*q, corner) <= reach
+                        && turn * la.side(*q) > off_outline
+                        && turn * lb.side(*q) > off_outline
                 })
                 .collect();
             if near.len() < 2 {
