@@ -106,7 +106,8 @@ pub(crate) fn fit_line(pts: &[[f64; 2]], hint: Option<[f64; 2]>) -> Option<(Line
 }
 
 /// Median absolute value.
-fn mad(v: &mut [f64]) -> f64 {
+/// Median of the absolute values (0 for none); reorders `v`.
+pub(crate) fn mad(v: &mut [f64]) -> f64 {
     if v.is_empty() {
         return 0.0;
     }

@@ -11,7 +11,8 @@
 //!    with a plain polygon as the fallback.
 
 use super::fit::{
-    cross, dot, fit_circle, fit_circle_robust, fit_fillet, fit_line, fit_line_robust, norm, sub, Circle, Line,
+    cross, dot, fit_circle, fit_circle_robust, fit_fillet, fit_line, fit_line_robust, mad, norm, sub, Circle,
+    Line,
 };
 use super::grid::Prepared;
 use super::metrics;
@@ -412,9 +413,7 @@ const MAX_NOTCH: f64 = 1.0;
 /// The circle that `pts` lie on far closer than on `line` (a chord of a rounded corner), if any.
 fn bent(line: &Line, pts: &[[f64; 2]], max_r: f64) -> Option<Circle> {
     let c = fit_circle_robust(pts, NOISE_FLOOR)?;
-    let mut res: Vec<f64> = pts.iter().map(|q| c.residual(*q).abs()).collect();
-    let k = res.len() / 2;
-    let sigma_c = 1.4826 * *res.select_nth_unstable_by(k, |a, b| a.total_cmp(b)).1;
+    let sigma_c = circle_sigma(&c, pts);
     let sigma_l = line_sigma(line, pts);
     (c.r >= 0.05 && c.r <= max_r && sigma_l > NOISE_FLOOR && sigma_l > 2.0 * sigma_c.max(0.0015)).then_some(c)
 }
@@ -442,13 +441,7 @@ fn curved_to_arcs(prims: &mut [Prim], l: &[[f64; 2]], max_r: f64) {
 
 /// Robust standard deviation of the support's distances from a circle.
 fn circle_sigma(c: &Circle, pts: &[[f64; 2]]) -> f64 {
-    if pts.is_empty() {
-        return 0.0;
-    }
-    let mut r: Vec<f64> = pts.iter().map(|p| c.residual(*p).abs()).collect();
-    let k = r.len() / 2;
-    let (_, m, _) = r.select_nth_unstable_by(k, |a, b| a.total_cmp(b));
-    1.4826 * *m
+    1.4826 * mad(&mut pts.iter().map(|p| c.residual(*p)).collect::<Vec<_>>())
 }
 
 /// Merges an arc with a neighbouring arc or line when the wall points of both lie on one circle:
@@ -589,13 +582,7 @@ fn rough_len(p: &Prim, l: &[[f64; 2]]) -> f64 {
 
 /// Robust standard deviation of the support's distances from a line.
 fn line_sigma(line: &Line, pts: &[[f64; 2]]) -> f64 {
-    if pts.is_empty() {
-        return 0.0;
-    }
-    let mut r: Vec<f64> = pts.iter().map(|p| line.side(*p).abs()).collect();
-    let k = r.len() / 2;
-    let (_, m, _) = r.select_nth_unstable_by(k, |a, b| a.total_cmp(b));
-    1.4826 * *m
+    1.4826 * mad(&mut pts.iter().map(|p| line.side(*p)).collect::<Vec<_>>())
 }
 
 /// The longest run of weakly supported pieces that is taken for a gap in the walls (a duct mouth,
