@@ -130,19 +130,22 @@ fn mostly_hidden_floor_is_found() {
     assert!(m.iou >= 0.99, "IoU {}", m.iou);
 }
 
+/// Every issue-3 target on the given seeds of one kind, at the generator's default noise: the
+/// wells of the 100-well sweep that a contour rule was written for.
+fn assert_seeds_meet_the_targets(kind: WellKind, seeds: &[u64]) {
+    let noise = SampleOptions::default().noise;
+    let rows: Vec<Metrics> = seeds.par_iter().map(|&s| run(kind, s, noise)).collect();
+    let missed = missed_targets(&rows, &Targets::default());
+    assert!(missed.is_empty(), "{}", missed.join("\n"));
+}
+
 /// Corners rounded with a big fillet (0.58–0.69 m on corner seeds 7, 13, 19 and 25): the outline's
 /// segmentation cuts the fillet into arcs and chords of different radii; one chord used to stand
 /// as a wall of its own, splitting the corner into two sharp ones (up to 15.5 cm off, or the well
 /// read as irregular). They must come out as the one fillet.
 #[test]
 fn big_fillets_are_one_arc() {
-    let noise = SampleOptions::default().noise;
-    let rows: Vec<Metrics> = [7u64, 13, 19, 25]
-        .par_iter()
-        .map(|&s| run(WellKind::Corner, s, noise))
-        .collect();
-    let missed = missed_targets(&rows, &Targets::default());
-    assert!(missed.is_empty(), "{}", missed.join("\n"));
+    assert_seeds_meet_the_targets(WellKind::Corner, &[7, 13, 19, 25]);
 }
 
 /// Clutter in the sharp far corner of a well-scanned arm (cross seed 22: 25 points where the two
@@ -150,9 +153,7 @@ fn big_fillets_are_one_arc() {
 /// between two well-scanned walls needs wall points along it at a density like theirs.
 #[test]
 fn clutter_in_a_sharp_corner_is_no_fillet() {
-    let m = run(WellKind::Cross, 22, SampleOptions::default().noise);
-    let missed = m.failures(&Targets::default());
-    assert!(missed.is_empty(), "{}: {}", m.name, missed.join(", "));
+    assert_seeds_meet_the_targets(WellKind::Cross, &[22]);
 }
 
 /// A reflex corner whose rounding no wall point shows (cross seeds 12 and 8): its sharp point lies
@@ -160,12 +161,7 @@ fn clutter_in_a_sharp_corner_is_no_fillet() {
 /// evidence of the rounding, and the fillet is fitted to it.
 #[test]
 fn a_reflex_corner_follows_the_floor_seen_around_it() {
-    let rows: Vec<Metrics> = [12u64, 8]
-        .par_iter()
-        .map(|&s| run(WellKind::Cross, s, SampleOptions::default().noise))
-        .collect();
-    let missed = missed_targets(&rows, &Targets::default());
-    assert!(missed.is_empty(), "{}", missed.join("\n"));
+    assert_seeds_meet_the_targets(WellKind::Cross, &[12, 8]);
 }
 
 /// A corner no station saw (corner seed 5) is closed by its two walls. The short chord the alpha
@@ -173,7 +169,5 @@ fn a_reflex_corner_follows_the_floor_seen_around_it() {
 /// make it count as a wall of its own (17.1 cm off).
 #[test]
 fn a_chord_across_an_unseen_corner_is_no_wall() {
-    let m = run(WellKind::Corner, 5, SampleOptions::default().noise);
-    let missed = m.failures(&Targets::default());
-    assert!(missed.is_empty(), "{}: {}", m.name, missed.join(", "));
+    assert_seeds_meet_the_targets(WellKind::Corner, &[5]);
 }
