@@ -155,3 +155,57 @@ fn sample_las_and_e57_read_back_in_the_same_frame() {
         assert!(worst < 2e-4, "{fmt}: {worst}");
     }
 }
+
+/// `wellbim eval` scores the chamber and the cables against the sample's truth. At the density
+/// of a low-resolution terrestrial scan (1M points; a station of a tripod scanner at its usual
+/// settings gives several million) the straight well of seed 1 meets every issue-4 cable target, so `--check-cables` passes; `--no-cables`
+/// leaves the cable table out.
+#[test]
+fn eval_scores_chamber_and_cables() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = bin()
+        .args([
+            "sample", "--kind", "straight", "--seed", "1", "--points", "1000000", "-q", "-o",
+        ])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = bin()
+        .args(["--json", "eval", "--check", "--check-cables"])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let row = &v[0];
+    assert_eq!(row["name"], "straight-s1.ply");
+    assert!(row["iou"].as_f64().unwrap() >= 0.99, "{row}");
+    let c = &row["cables"];
+    let f = |k: &str| c[k].as_f64().unwrap_or(f64::NAN);
+    assert_eq!(c["true_count"], 5, "{c}");
+    assert_eq!(c["found_count"], 5, "{c}");
+    assert_eq!(c["covered"], 5, "{c}");
+    assert!(f("min_coverage") >= 0.95, "{c}");
+    assert!(f("median_error") <= 0.005, "{c}");
+    assert!(f("max_radius_error") <= 0.005, "{c}");
+    assert!(f("ghost_fraction") <= 0.05, "{c}");
+    // the sample's labels give the observed share (here, two stations see ~all of every cable)
+    assert!(f("mean_observed") >= 0.9, "{c}");
+    assert_eq!(c["per_cable"].as_array().unwrap().len(), 5);
+    // the human table has both parts; chamber only without the cables
+    let out = bin().args(["eval"]).arg(dir.path()).output().unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("Cables:") && text.contains("all 1 scans meet the cable targets"),
+        "{text}"
+    );
+    let out = bin()
+        .args(["--json", "eval", "--no-cables"])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(v[0]["cables"].is_null(), "{}", v[0]);
+}

@@ -1,8 +1,8 @@
 //! Evaluation of every scan with ground truth in a directory (`wellbim eval DIR`).
 
-use super::{evaluate, Metrics};
+use super::{evaluate, observed_shares, CableSummary, Metrics};
 use crate::error::{Error, Result};
-use crate::pipeline::{reconstruct_file, ReconstructOptions};
+use crate::pipeline::{reconstruct_file_detailed, ReconstructOptions};
 use crate::progress::Progress;
 use crate::sample::truth::Truth;
 use std::path::{Path, PathBuf};
@@ -44,7 +44,8 @@ pub fn read_truth(path: &Path) -> Result<Truth> {
     })
 }
 
-/// Reconstructs and evaluates every scan with truth in `dir`.
+/// Reconstructs and evaluates every scan with truth in `dir`; with `opts.run_cables`, the cables
+/// too ([`Metrics::cables`], with the observed ceiling when the scan has sample labels).
 pub fn evaluate_dir(dir: &Path, opts: &ReconstructOptions, progress: &Progress) -> Result<Vec<Metrics>> {
     let pairs = find_pairs(dir)?;
     if pairs.is_empty() {
@@ -57,12 +58,21 @@ pub fn evaluate_dir(dir: &Path, opts: &ReconstructOptions, progress: &Progress) 
     let mut rows = Vec::with_capacity(pairs.len());
     for (scan, truth_path) in pairs {
         let truth = read_truth(&truth_path)?;
-        let rec = reconstruct_file(&scan, opts, &Progress::hidden())?;
+        let d = reconstruct_file_detailed(&scan, opts, &Progress::hidden())?;
         let name = scan
             .file_name()
             .map(|n| n.to_string_lossy().to_string())
             .unwrap_or_default();
-        rows.push(evaluate(&name, &rec, &truth));
+        let mut m = evaluate(&name, &d.reconstruction, &truth);
+        if opts.run_cables {
+            let observed = observed_shares(&d.cleaned, d.origin, &truth.cables);
+            m.cables = Some(CableSummary::new(
+                &d.reconstruction.cables,
+                &truth.cables,
+                observed,
+            ));
+        }
+        rows.push(m);
         bar.inc(1);
     }
     Ok(rows)

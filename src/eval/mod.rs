@@ -64,6 +64,167 @@ pub struct Metrics {
     pub points: usize,
     /// Total reconstruction time (sum of the stages, milliseconds).
     pub ms: f64,
+    /// The cables against the true cables, when the cables were reconstructed and the truth has
+    /// them (`None` with `wellbim eval --no-cables` or a truth file without a `cables` list).
+    #[serde(default)]
+    pub cables: Option<CableSummary>,
+}
+
+/// The issue-4 targets for the cables of one scan.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct CableTargets {
+    /// Every true cable: at least this share of its length within max(2 cm, R) of a centreline.
+    pub min_coverage: f64,
+    pub max_median_error: f64,
+    pub max_radius_error: f64,
+    /// At most this share of reconstructed centreline farther than 3 cm from every true cable.
+    pub max_ghost_fraction: f64,
+}
+
+impl Default for CableTargets {
+    fn default() -> Self {
+        CableTargets {
+            min_coverage: 0.95,
+            max_median_error: 0.005,
+            max_radius_error: 0.005,
+            max_ghost_fraction: 0.05,
+        }
+    }
+}
+
+/// Cable accuracy of one scan, summarised from [`cables::cable_metrics`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CableSummary {
+    pub true_count: usize,
+    pub found_count: usize,
+    /// Mean and minimum over the true cables of the covered share of their length.
+    pub mean_coverage: f64,
+    pub min_coverage: f64,
+    /// True cables with coverage ≥ the target (95 %).
+    pub covered: usize,
+    /// True cables that came out in more than one piece.
+    pub split: usize,
+    /// True cables no reconstructed cable covers at all.
+    pub missed: usize,
+    /// Mean over the true cables of the share of their length the scan has points of them on
+    /// (`cables::observed_fraction`, from the points that survived outlier removal): the ceiling
+    /// of the coverage. `None` when the scan has no per-point cable labels (`label`/`instance`,
+    /// as `wellbim sample` writes them to PLY and LAS).
+    pub mean_observed: Option<f64>,
+    /// Median centreline error over all matched samples (metres).
+    pub median_error: f64,
+    /// Median over matched true cables of |radius error| (metres), and the largest.
+    pub median_radius_error: f64,
+    pub max_radius_error: f64,
+    pub ghost_fraction: f64,
+    /// The per-true-cable scores.
+    pub per_cable: Vec<cables::TrueCableScore>,
+}
+
+impl CableSummary {
+    /// Summarises `found` against `truth`; `observed` holds per true cable its observed share.
+    pub fn new(
+        found: &[crate::pipeline::types::Cable],
+        truth: &[crate::sample::truth::TruthCable],
+        observed: Option<Vec<f64>>,
+    ) -> CableSummary {
+        let m = cables::cable_metrics(found, truth);
+        Self::from_metrics(m, observed)
+    }
+
+    fn from_metrics(m: cables::CableMetrics, observed: Option<Vec<f64>>) -> CableSummary {
+        let t = CableTargets::default();
+        let n = m.cables.len();
+        let mean = |v: &mut dyn Iterator<Item = f64>| {
+            let (s, k) = v.fold((0.0, 0usize), |(s, k), x| (s + x, k + 1));
+            if k == 0 {
+                f64::NAN
+            } else {
+                s / k as f64
+            }
+        };
+        let mut radius: Vec<f64> = m
+            .cables
+            .iter()
+            .filter(|c| c.matched.is_some())
+            .map(|c| c.radius_error)
+            .collect();
+        radius.sort_by(f64::total_cmp);
+        let max_radius_error = radius.last().copied().unwrap_or(f64::NAN);
+        let median_radius_error = radius.get(radius.len() / 2).copied().unwrap_or(f64::NAN);
+        CableSummary {
+            true_count: m.true_count,
+            found_count: m.found_count,
+            mean_coverage: if n == 0 {
+                1.0
+            } else {
+                mean(&mut m.cables.iter().map(|c| c.coverage))
+            },
+            min_coverage: m.min_coverage,
+            covered: m.cables.iter().filter(|c| c.coverage >= t.min_coverage).count(),
+            split: m.cables.iter().filter(|c| c.pieces > 1).count(),
+            missed: m.cables.iter().filter(|c| c.matched.is_none()).count(),
+            mean_observed: observed.map(|o| {
+                if o.is_empty() {
+                    1.0
+                } else {
+                    mean(&mut o.into_iter())
+                }
+            }),
+            median_error: m.median_error,
+            median_radius_error,
+            max_radius_error,
+            ghost_fraction: m.ghost_fraction,
+            per_cable: m.cables,
+        }
+    }
+
+    /// The cable targets this scan misses (empty = all met).
+    pub fn failures(&self, t: &CableTargets) -> Vec<String> {
+        let mut f = Vec::new();
+        if self.found_count != self.true_count {
+            f.push(format!(
+                "{} cables found of {}",
+                self.found_count, self.true_count
+            ));
+        }
+        if self.true_count > 0 && (self.min_coverage.is_nan() || self.min_coverage < t.min_coverage) {
+            f.push(format!(
+                "{} of {} cables covered ≥ {:.0} %",
+                self.covered,
+                self.true_count,
+                100.0 * t.min_coverage
+            ));
+        }
+        if self.true_count > 0 && (self.median_error.is_nan() || self.median_error > t.max_median_error) {
+            f.push(format!(
+                "median centreline error {:.1} mm",
+                self.median_error * 1e3
+            ));
+        }
+        if self.true_count > 0
+            && (self.max_radius_error.is_nan() || self.max_radius_error > t.max_radius_error)
+        {
+            f.push(format!(
+                "radius error up to {:.1} mm",
+                self.max_radius_error * 1e3
+            ));
+        }
+        if self.ghost_fraction.is_nan() || self.ghost_fraction > t.max_ghost_fraction {
+            f.push(format!("ghosts {:.1} %", self.ghost_fraction * 100.0));
+        }
+        f
+    }
+}
+
+/// One line per scan that misses a cable target (empty = all met, or no cables evaluated).
+pub fn missed_cable_targets(rows: &[Metrics], t: &CableTargets) -> Vec<String> {
+    rows.iter()
+        .filter_map(|m| {
+            let f = m.cables.as_ref()?.failures(t);
+            (!f.is_empty()).then(|| format!("{}: {}", m.name, f.join(", ")))
+        })
+        .collect()
 }
 
 impl Metrics {
@@ -228,7 +389,35 @@ pub fn evaluate(name: &str, rec: &Reconstruction, truth: &Truth) -> Metrics {
         contour_vertices: c.len(),
         points: rec.source.points,
         ms: rec.stages.iter().map(|s| s.ms).sum(),
+        cables: None,
     }
+}
+
+/// Per true cable, the share of its length the scan has its own points on
+/// ([`cables::observed_fraction`]), from a cloud with `wellbim sample`'s `label` and `instance`
+/// attributes (cable points carry `label::CABLE` and the cable's index). `None` without them.
+pub fn observed_shares(
+    cloud: &crate::cloud::PointCloud,
+    offset: [f64; 3],
+    truth: &[crate::sample::truth::TruthCable],
+) -> Option<Vec<f64>> {
+    let lab = cloud.extra("label")?;
+    let inst = cloud.extra("instance")?;
+    let mut own: Vec<Vec<[f64; 3]>> = vec![Vec::new(); truth.len()];
+    for (p, (l, i)) in cloud.positions.iter().zip(lab.iter().zip(inst)) {
+        if *l as u8 == crate::sample::label::CABLE && *i >= 0.0 {
+            if let Some(v) = own.get_mut(*i as usize) {
+                v.push([p[0] + offset[0], p[1] + offset[1], p[2] + offset[2]]);
+            }
+        }
+    }
+    Some(
+        truth
+            .iter()
+            .zip(&own)
+            .map(|(t, pts)| cables::observed_fraction(t, pts).0)
+            .collect(),
+    )
 }
 
 /// A markdown table of per-scan metrics with a summary row per kind (worst value of each column).
@@ -294,6 +483,86 @@ pub fn markdown_table(rows: &[Metrics]) -> String {
                 maxf(&|m| m.floor_error) * 1e3,
             ));
         }
+    }
+    s
+}
+
+/// A markdown table of the cable metrics (rows without them are left out; empty when none has
+/// them), with a total row: counts summed, coverage and ghosts averaged over the scans, errors
+/// the worst.
+pub fn cable_table(rows: &[Metrics]) -> String {
+    let r: Vec<(&str, &CableSummary)> = rows
+        .iter()
+        .filter_map(|m| m.cables.as_ref().map(|c| (m.name.as_str(), c)))
+        .collect();
+    if r.is_empty() {
+        return String::new();
+    }
+    let mm = |x: f64| {
+        if x.is_finite() {
+            format!("{:.1}", x * 1e3)
+        } else {
+            "–".into()
+        }
+    };
+    let pct = |x: Option<f64>| match x {
+        Some(v) if v.is_finite() => format!("{:.0} %", v * 100.0),
+        _ => "–".into(),
+    };
+    let mut s = String::new();
+    s.push_str("| scan | true / found | covered ≥ 95 % | mean coverage | observed | split | missed | median error (mm) | radius error median / max (mm) | ghosts |\n");
+    s.push_str("|---|---|---|---|---|---|---|---|---|---|\n");
+    for (name, c) in &r {
+        s.push_str(&format!(
+            "| {} | {} / {} | {} of {} | {} | {} | {} | {} | {} | {} / {} | {:.1} % |\n",
+            name,
+            c.true_count,
+            c.found_count,
+            c.covered,
+            c.true_count,
+            pct(Some(c.mean_coverage)),
+            pct(c.mean_observed),
+            c.split,
+            c.missed,
+            mm(c.median_error),
+            mm(c.median_radius_error),
+            mm(c.max_radius_error),
+            c.ghost_fraction * 100.0
+        ));
+    }
+    if r.len() > 1 {
+        let n = r.len() as f64;
+        let sum = |f: &dyn Fn(&CableSummary) -> usize| r.iter().map(|(_, c)| f(c)).sum::<usize>();
+        let avg = |f: &dyn Fn(&CableSummary) -> f64| r.iter().map(|(_, c)| f(c)).sum::<f64>() / n;
+        let worst = |f: &dyn Fn(&CableSummary) -> f64| {
+            r.iter()
+                .map(|(_, c)| f(c))
+                .filter(|x| x.is_finite())
+                .fold(f64::NAN, f64::max)
+        };
+        let observed = r
+            .iter()
+            .map(|(_, c)| c.mean_observed)
+            .collect::<Option<Vec<f64>>>()
+            .map(|v| v.iter().sum::<f64>() / n);
+        let exact = r.iter().filter(|(_, c)| c.true_count == c.found_count).count();
+        s.push_str(&format!(
+            "| **all {}** (count exact on {}) | {} / {} | {} of {} | {} | {} | {} | {} | ≤ {} | ≤ {} / ≤ {} | {:.1} % |\n",
+            r.len(),
+            exact,
+            sum(&|c| c.true_count),
+            sum(&|c| c.found_count),
+            sum(&|c| c.covered),
+            sum(&|c| c.true_count),
+            pct(Some(avg(&|c| c.mean_coverage))),
+            pct(observed),
+            sum(&|c| c.split),
+            sum(&|c| c.missed),
+            mm(worst(&|c| c.median_error)),
+            mm(worst(&|c| c.median_radius_error)),
+            mm(worst(&|c| c.max_radius_error)),
+            avg(&|c| c.ghost_fraction) * 100.0
+        ));
     }
     s
 }

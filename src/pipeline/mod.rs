@@ -40,6 +40,10 @@ pub struct ReconstructOptions {
     /// [`reconstruct_file`]: refuse scans with more points than this, before reading them
     /// (`io::ReadOptions::max_points`). `None`: no limit.
     pub max_points: Option<u64>,
+    /// Read the file's extra per-point attributes too (PLY properties, LAS extra bytes and
+    /// classification: e.g. a sample's `label` and `instance`), kept in
+    /// [`Detailed::cleaned`]; off by default (memory).
+    pub keep_extras: bool,
     /// Stop with a stage error once the reconstruction (after reading) has run this long; see
     /// [`crate::deadline`].
     pub time_limit: TimeLimit,
@@ -106,6 +110,7 @@ impl Default for ReconstructOptions {
             cables: CableOptions::default(),
             run_cables: true,
             max_points: None,
+            keep_extras: false,
             time_limit: TimeLimit::Unlimited,
             wall_thickness: None,
         }
@@ -540,6 +545,7 @@ fn reconstruct_file_inner(
             let bar = progress.stage("read", 0);
             let read_opts = io::ReadOptions {
                 max_points: opts.max_points,
+                keep_extras: opts.keep_extras,
                 ..Default::default()
             };
             let scan = io::read(path, &read_opts)?;
