@@ -12,6 +12,7 @@ use crate::sample::truth::Truth;
 use crate::sample::{self, SampleOptions};
 use crate::types::WellKind;
 use serde::Serialize;
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 /// What the demo does.
@@ -25,7 +26,15 @@ pub struct DemoOptions {
     pub points: usize,
     /// Wells in the demo street network (0 to skip the network part).
     pub network_wells: usize,
+    /// Points per network well scan.
+    pub network_points: usize,
 }
+
+/// Points per network well scan in the demo: a low-resolution terrestrial scan (a station of a
+/// tripod scanner at its usual settings gives several million). At the 60k points of the single
+/// sample scans most cables are seen on a few points per 25 cm near their walls, too few to find
+/// their duct entries (docs/algorithms/cables.md).
+pub const NETWORK_POINTS: usize = 1_000_000;
 
 impl Default for DemoOptions {
     fn default() -> Self {
@@ -34,6 +43,7 @@ impl Default for DemoOptions {
             seed: 1,
             points: 60_000,
             network_wells: 4,
+            network_points: NETWORK_POINTS,
         }
     }
 }
@@ -64,10 +74,10 @@ pub struct DemoNetwork {
     pub imported: Vec<ImportReport>,
     /// Wells whose scan could not be imported, with the reason.
     pub failed: Vec<(String, String)>,
-    pub true_links: usize,
-    pub true_runs: usize,
-    pub found_links: usize,
-    pub found_runs: usize,
+    /// Points per well scan.
+    pub points: usize,
+    /// The links and runs found, against the truth.
+    pub score: crate::eval::network::NetworkScore,
     /// Each export with its statistics, or why it could not be written.
     pub exports: Vec<(PathBuf, std::result::Result<ExportStats, String>)>,
 }
@@ -142,13 +152,19 @@ fn network(opts: &DemoOptions, progress: &Progress) -> Result<DemoNetwork> {
     let no = NetworkOptions {
         wells: opts.network_wells,
         seed: opts.seed,
+        sample: SampleOptions {
+            points: opts.network_points,
+            ..NetworkOptions::default().sample
+        },
         ..Default::default()
     };
     let net = generate_network(&no)?;
     write_network(&dir, &net, Format::Ply)?;
     let crs = Crs::from_epsg(no.epsg)?;
     let stage = progress.stage("network", net.wells.len() as u64);
-    let prepared: Vec<(String, Result<WellInput>)> = net
+    // per well: its import input and its pipeline port → true port map
+    type Prepared = Result<(WellInput, BTreeMap<String, String>)>;
+    let prepared: Vec<(String, Prepared)> = net
         .wells
         .par_iter()
         .map(|w| {
@@ -157,7 +173,8 @@ fn network(opts: &DemoOptions, progress: &Progress) -> Result<DemoNetwork> {
                 let rec =
                     pipeline::reconstruct_file(&scan, &ReconstructOptions::default(), &Progress::hidden())?;
                 let fit = fit_control_points(&w.control_points, &FitOptions::default())?;
-                Ok(WellInput {
+                let ports = crate::eval::network::match_ports(&w.id, &rec.cables, &w.sample.truth);
+                let input = WellInput {
                     id: w.id.clone(),
                     reconstruction: rec,
                     crs: crs.clone(),
@@ -171,7 +188,8 @@ fn network(opts: &DemoOptions, progress: &Progress) -> Result<DemoNetwork> {
                     source_file: scan.display().to_string(),
                     attrs: Default::default(),
                     params: serde_json::json!({"pipeline": "default", "demo": true}),
-                })
+                };
+                Ok((input, ports))
             })();
             stage.inc(1);
             (w.id.clone(), r)
@@ -189,9 +207,13 @@ fn network(opts: &DemoOptions, progress: &Progress) -> Result<DemoNetwork> {
     let mut db = Database::open(&db_path)?;
     let mut inputs = Vec::new();
     let mut failed = Vec::new();
+    let mut ports = BTreeMap::new();
     for (id, r) in prepared {
         match r {
-            Ok(i) => inputs.push(i),
+            Ok((i, p)) => {
+                inputs.push(i);
+                ports.extend(p);
+            }
             Err(e) => failed.push((id, e.to_string())),
         }
     }
@@ -214,10 +236,8 @@ fn network(opts: &DemoOptions, progress: &Progress) -> Result<DemoNetwork> {
         wells: net.wells.len(),
         imported,
         failed,
-        true_links: net.truth.links.len(),
-        true_runs: net.truth.runs.len(),
-        found_links: assets.links.len(),
-        found_runs: assets.runs.len(),
+        points: opts.network_points,
+        score: crate::eval::network::score_network(&net.truth, &assets, &ports),
         exports,
     })
 }
@@ -299,8 +319,9 @@ pub fn summary(r: &DemoReport) -> String {
     }
     if let Some(n) = &r.network {
         s.push_str(&format!(
-            "\nStreet network of {} wells → {}:\n  imported {} wells ({} cables, {} ports); {} failed\n",
+            "\nStreet network of {} wells ({} points per scan) → {}:\n  imported {} wells ({} cables, {} ports); {} failed\n",
             n.wells,
+            n.points,
             rel(&n.db, &r.out),
             n.imported.len(),
             n.imported.iter().map(|i| i.cables).sum::<usize>(),
@@ -310,9 +331,21 @@ pub fn summary(r: &DemoReport) -> String {
         for (id, e) in &n.failed {
             s.push_str(&format!("    {id}: {e}\n"));
         }
+        let sc = &n.score;
         s.push_str(&format!(
-            "  links found {} (truth {}), cable runs found {} (truth {})\n",
-            n.found_links, n.true_links, n.found_runs, n.true_runs
+            "  links found {}: {} true, {} false; {} of {} true links found\n",
+            sc.found_links,
+            sc.correct_links,
+            sc.false_links.len(),
+            sc.correct_links,
+            sc.true_links
+        ));
+        s.push_str(&format!(
+            "  cable runs found {}: {} as in the truth, {} a part of a true run ({} true runs)\n",
+            sc.found_runs,
+            sc.correct_runs,
+            sc.partial_runs - sc.correct_runs,
+            sc.true_runs
         ));
         for (p, st) in &n.exports {
             match st {

@@ -14,6 +14,7 @@ use export_support::validate;
 use std::collections::{BTreeMap, BTreeSet};
 use wellbim::db::assets::AssetSet;
 use wellbim::db::{Database, Georef, Selection, WellInput};
+use wellbim::eval::network::match_ports;
 use wellbim::georef::{fit_control_points, Crs, FitOptions};
 use wellbim::pipeline::types::{
     AlphaInfo, Cable, CableEnd, Chamber, Reconstruction, Source, RECONSTRUCTION_SCHEMA,
@@ -487,8 +488,17 @@ fn sample_network_links_degrade_gracefully() {
 fn sample_network_real_pipeline() {
     use wellbim::pipeline::{reconstruct, ReconstructOptions};
     use wellbim::Progress;
-    for (seed, wells) in [(1u64, 8usize), (2, 10), (3, 12)] {
-        let net = network(seed, wells, 40_000);
+    // 40k points per well (the default of `wellbim sample --network`) and 1M (a low-resolution
+    // terrestrial scan, the demo's network)
+    for (seed, wells, points) in [
+        (1u64, 8usize, 40_000usize),
+        (2, 10, 40_000),
+        (3, 12, 40_000),
+        (1, 8, 1_000_000),
+        (2, 10, 1_000_000),
+        (3, 12, 1_000_000),
+    ] {
+        let net = network(seed, wells, points);
         let d = tempfile::tempdir().unwrap();
         let path = d.path().join("city.gpkg");
         let mut db = Database::open(&path).unwrap();
@@ -511,49 +521,17 @@ fn sample_network_real_pipeline() {
             .unwrap();
             let t = &w.sample.truth;
             ends_true += 2 * t.cables.len();
-            for c in &rec.cables {
-                for (k, e) in c.ends.iter().enumerate() {
-                    // the true cable this end lies on (within 5 cm of its centreline), and the
-                    // end of it that is nearer (within 1 m: a cable the stage cut short of the wall
-                    // still marks its duct's place in the cross-section)
-                    let d3 = |p: [f64; 3]| {
-                        ((p[0] - e.point[0]).powi(2)
-                            + (p[1] - e.point[1]).powi(2)
-                            + (p[2] - e.point[2]).powi(2))
-                        .sqrt()
-                    };
-                    let on = t
-                        .cables
-                        .iter()
-                        .map(|tc| {
-                            let (i, dd) = tc
-                                .centerline
-                                .iter()
-                                .enumerate()
-                                .map(|(i, p)| (i, d3(*p)))
-                                .min_by(|a, b| a.1.total_cmp(&b.1))
-                                .unwrap_or((0, f64::INFINITY));
-                            (dd, i, tc)
-                        })
-                        .min_by(|a, b| a.0.total_cmp(&b.0));
-                    if let Some((dd, i, tc)) = on {
-                        let n = tc.centerline.len();
-                        let te = if i < n / 2 { 0 } else { 1 };
-                        let end_pt = tc.centerline[if te == 0 { 0 } else { n - 1 }];
-                        if dd < 0.05 && d3(end_pt) < 2.6 {
-                            ends_found += 1;
-                            rename.insert(port(&w.id, &c.id, k), port(&w.id, &tc.id, te));
-                        }
-                    }
-                }
-            }
+            // pipeline port -> the true port of the cable it lies on (wellbim::eval::network)
+            let m = match_ports(&w.id, &rec.cables, t);
+            ends_found += m.len();
+            rename.extend(m);
             db.import(&input(&w.id, rec, w)).unwrap();
         }
         let a = db.load_assets(&Selection::default()).unwrap();
         let (links, runs) = expected(&net, &BTreeSet::new());
         let o = compare(&a, &links, &runs, &|p| rename.get(p).cloned());
         println!(
-            "real pipeline seed {seed}: cable ends on a true cable within 2.6 m of its wall end {ends_found} of {ends_true}; {} true links, {} found ({} true, {} false), runs {}",
+            "real pipeline seed {seed}, {points} points: cable ends on a true cable within 2.6 m of its wall end {ends_found} of {ends_true}; {} true links, {} found ({} true, {} false), runs {}",
             o.truth,
             o.found,
             o.found - o.false_links.len(),

@@ -26,6 +26,9 @@ pub struct Args {
     /// Wells in the demo street network (0 skips the network, database and export part).
     #[arg(long, default_value_t = 4)]
     network: usize,
+    /// Points per network well scan.
+    #[arg(long, default_value_t = demo::NETWORK_POINTS)]
+    network_points: usize,
 }
 
 pub fn run(a: Args, out: &Output) -> anyhow::Result<()> {
@@ -34,6 +37,7 @@ pub fn run(a: Args, out: &Output) -> anyhow::Result<()> {
         seed: a.seed,
         points: a.points,
         network_wells: a.network,
+        network_points: a.network_points,
     };
     let report = demo::run(&opts, &out.progress())?;
     out.emit(&report, || demo::summary(&report))

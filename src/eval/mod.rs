@@ -5,6 +5,7 @@
 
 pub mod cables;
 pub mod dir;
+pub mod network;
 
 use crate::pipeline::types::Reconstruction;
 use crate::sample::truth::Truth;

@@ -1,0 +1,191 @@
+//! Links and runs of an imported sample network against its truth (`wellbim demo`, the network
+//! tests).
+//!
+//! The pipeline names its cables C1, C2, … per well, the truth c0, c1, …; a pipeline cable end is
+//! identified with the end of the true cable it lies on: the end point within
+//! [`END_ON_CABLE`] of that cable's centreline, and within [`END_NEAR_WALL_END`] of its nearer
+//! wall end (a cable the stage cut short of its wall still marks its duct's place in the
+//! cross-section, and its port is continued to the wall). Ports of pipeline ends that match no true
+//! end are named `?ID`, so every link through them counts as false.
+
+use crate::db::assets::AssetSet;
+use crate::pipeline::types::Cable;
+use crate::sample::network::NetworkTruth;
+use crate::sample::truth::Truth;
+use serde::{Deserialize, Serialize};
+use std::collections::{BTreeMap, BTreeSet};
+
+/// Largest distance (m) of a pipeline cable end from the true centreline it is identified with.
+pub const END_ON_CABLE: f64 = 0.05;
+/// Largest distance (m) of a pipeline cable end from the true cable's nearer wall end.
+pub const END_NEAR_WALL_END: f64 = 2.6;
+
+/// The port id the database gives end `end` (0 or 1) of cable `cable` of well `well`.
+pub fn port_id(well: &str, cable: &str, end: usize) -> String {
+    format!("{well}/{cable}:{}", if end == 0 { "a" } else { "b" })
+}
+
+/// Pipeline port id → true port id, for the cables reconstructed in well `well` (scan frame, as
+/// `truth`).
+pub fn match_ports(well: &str, cables: &[Cable], truth: &Truth) -> BTreeMap<String, String> {
+    let mut out = BTreeMap::new();
+    for c in cables {
+        for (k, e) in c.ends.iter().enumerate() {
+            let d3 = |p: [f64; 3]| {
+                ((p[0] - e.point[0]).powi(2) + (p[1] - e.point[1]).powi(2) + (p[2] - e.point[2]).powi(2))
+                    .sqrt()
+            };
+            let nearest = truth
+                .cables
+                .iter()
+                .filter(|tc| !tc.centerline.is_empty())
+                .map(|tc| {
+                    let (i, d) = tc
+                        .centerline
+                        .iter()
+                        .enumerate()
+                        .map(|(i, p)| (i, d3(*p)))
+                        .min_by(|a, b| a.1.total_cmp(&b.1))
+                        .unwrap_or((0, f64::INFINITY));
+                    (d, i, tc)
+                })
+                .min_by(|a, b| a.0.total_cmp(&b.0));
+            if let Some((d, i, tc)) = nearest {
+                let n = tc.centerline.len();
+                let te = usize::from(i >= n / 2);
+                let wall_end = tc.centerline[if te == 0 { 0 } else { n - 1 }];
+                if d < END_ON_CABLE && d3(wall_end) < END_NEAR_WALL_END {
+                    out.insert(port_id(well, &c.id, k), port_id(well, &tc.id, te));
+                }
+            }
+        }
+    }
+    out
+}
+
+/// The found links and runs of a network, scored against its truth.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct NetworkScore {
+    pub true_links: usize,
+    pub found_links: usize,
+    /// Found links that join the two true ports of a true link.
+    pub correct_links: usize,
+    /// Found links that are not true (true port ids; `?ID` for a port that is no true end).
+    pub false_links: Vec<(String, String)>,
+    /// True links not found.
+    pub missed_links: Vec<(String, String)>,
+    pub true_runs: usize,
+    pub found_runs: usize,
+    /// Found runs equal to a true run (same wells and cables, in order).
+    pub correct_runs: usize,
+    /// Found runs that are a consecutive part of a true run (a missed link splits a run; the
+    /// pieces are right as far as they go). Includes `correct_runs`.
+    pub partial_runs: usize,
+}
+
+/// `part` (≥ 1 member) occurs in `whole` as consecutive members, in either direction.
+fn is_piece(part: &[String], whole: &[String]) -> bool {
+    let rev: Vec<String> = part.iter().rev().cloned().collect();
+    !part.is_empty()
+        && whole
+            .windows(part.len())
+            .any(|w| w == part || w == rev.as_slice())
+}
+
+fn pair(x: String, y: String) -> (String, String) {
+    if x <= y {
+        (x, y)
+    } else {
+        (y, x)
+    }
+}
+
+fn canon(mut v: Vec<String>) -> Vec<String> {
+    if v.first() > v.last() {
+        v.reverse();
+    }
+    v
+}
+
+/// Scores `assets` (as loaded from the database) against `truth`; `ports` maps pipeline port ids
+/// to true ones ([`match_ports`] over every well).
+pub fn score_network(
+    truth: &NetworkTruth,
+    assets: &AssetSet,
+    ports: &BTreeMap<String, String>,
+) -> NetworkScore {
+    let true_links: BTreeSet<(String, String)> = truth
+        .links
+        .iter()
+        .map(|l| {
+            pair(
+                port_id(&l.well_a, &l.cable_a, l.end_a),
+                port_id(&l.well_b, &l.cable_b, l.end_b),
+            )
+        })
+        .collect();
+    let name = |p: &str| ports.get(p).cloned().unwrap_or_else(|| format!("?{p}"));
+    let found: BTreeSet<(String, String)> = assets
+        .links
+        .iter()
+        .map(|l| pair(name(&l.port_a), name(&l.port_b)))
+        .collect();
+    let true_runs: BTreeSet<Vec<String>> = truth
+        .runs
+        .iter()
+        .map(|r| {
+            canon(
+                r.wells
+                    .iter()
+                    .zip(&r.cables)
+                    .map(|(w, c)| format!("{w}/{c}"))
+                    .collect(),
+            )
+        })
+        .collect();
+    // a pipeline cable is its true cable when one of its ends was matched
+    let cable = |c: &str| {
+        ports
+            .get(&format!("{c}:a"))
+            .or_else(|| ports.get(&format!("{c}:b")))
+            .map(|p| p[..p.rfind(':').unwrap_or(p.len())].to_string())
+            .unwrap_or_else(|| format!("?{c}"))
+    };
+    let found_runs: Vec<Vec<String>> = assets
+        .runs
+        .iter()
+        .map(|r| canon(r.cables.iter().map(|c| cable(c)).collect()))
+        .collect();
+    NetworkScore {
+        true_links: true_links.len(),
+        found_links: assets.links.len(),
+        correct_links: found.intersection(&true_links).count(),
+        false_links: found.difference(&true_links).cloned().collect(),
+        missed_links: true_links.difference(&found).cloned().collect(),
+        true_runs: true_runs.len(),
+        found_runs: found_runs.len(),
+        correct_runs: found_runs.iter().filter(|r| true_runs.contains(*r)).count(),
+        partial_runs: found_runs
+            .iter()
+            .filter(|r| true_runs.iter().any(|t| is_piece(r, t)))
+            .count(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pieces_of_a_run_in_either_direction() {
+        let v = |s: &[&str]| s.iter().map(|x| x.to_string()).collect::<Vec<_>>();
+        let run = v(&["A/c0", "B/c1", "C/c0", "D/c2"]);
+        assert!(is_piece(&v(&["B/c1", "C/c0"]), &run));
+        assert!(is_piece(&v(&["C/c0", "B/c1"]), &run));
+        assert!(is_piece(&run, &run));
+        assert!(!is_piece(&v(&["A/c0", "C/c0"]), &run));
+        assert!(!is_piece(&v(&["B/c1", "X/c0"]), &run));
+        assert!(!is_piece(&[], &run));
+        assert_eq!(port_id("W-001", "C2", 1), "W-001/C2:b");
+    }
+}
