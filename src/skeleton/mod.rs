@@ -910,6 +910,19 @@ fn drop_duplicates(mut cables: Vec<refine::Refined>) -> Vec<refine::Refined> {
         let mut dup = false;
         for k in &kept {
             if (k.radius - c.radius).abs() > 0.2 * k.radius.max(c.radius) + 0.003 {
+                // Radii that disagree: still one cable when the axis runs inside the longer
+                // one's body (two cables' axes are at least r1 + r2 apart; a touching partner is
+                // there, a second trace of an envelope or of a partial arc is well inside).
+                let deep = 0.35 * (k.radius + c.radius);
+                let n_in = c
+                    .pts
+                    .iter()
+                    .filter(|p| k.pts.windows(2).any(|w| point_segment(**p, w[0], w[1]).0 < deep))
+                    .count();
+                if 10 * n_in >= 6 * c.pts.len() {
+                    dup = true;
+                    break;
+                }
                 continue;
             }
             let on = on_axis(&c.pts, k);
@@ -1009,6 +1022,20 @@ mod tests {
             fitted_fraction: 1.0,
             support: 100,
         }
+    }
+
+    #[test]
+    fn a_piece_inside_another_cable_is_dropped_whatever_its_radius() {
+        // a 45 mm cable over 3 m, a second trace of it (30 mm, 1 cm off its axis) over 1 m, and
+        // a touching 30 mm partner (axis 75 mm away)
+        let kept = drop_duplicates(vec![
+            piece(0.0, 3.0, 0.0, 0.045),
+            piece(1.0, 2.0, 0.01, 0.030),
+            piece(0.5, 2.5, 0.075, 0.030),
+        ]);
+        assert_eq!(kept.len(), 2);
+        assert!(kept.iter().any(|c| (c.radius - 0.045).abs() < 1e-9));
+        assert!(kept.iter().any(|c| (c.pts[0][1] - 0.075).abs() < 1e-9));
     }
 
     #[test]
