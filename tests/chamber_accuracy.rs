@@ -8,10 +8,14 @@ use wellbim::sample::{generate, SampleOptions};
 use wellbim::{Progress, WellKind};
 
 fn run(kind: WellKind, seed: u64, noise: f64) -> Metrics {
+    run_at(kind, seed, noise, 60_000)
+}
+
+fn run_at(kind: WellKind, seed: u64, noise: f64, points: usize) -> Metrics {
     let s = generate(&SampleOptions {
         kind,
         seed,
-        points: 60_000,
+        points,
         noise,
         ..Default::default()
     })
@@ -28,7 +32,11 @@ fn run(kind: WellKind, seed: u64, noise: f64) -> Metrics {
         &Progress::hidden(),
     )
     .unwrap_or_else(|e| panic!("{kind} seed {seed}: {e}"));
-    evaluate(&format!("{kind}-s{seed} ({:.0} mm)", noise * 1e3), &rec, &s.truth)
+    evaluate(
+        &format!("{kind}-s{seed} ({:.0} mm, {points} points)", noise * 1e3),
+        &rec,
+        &s.truth,
+    )
 }
 
 fn all_cases() -> Vec<Metrics> {
@@ -170,4 +178,40 @@ fn a_reflex_corner_follows_the_floor_seen_around_it() {
 #[test]
 fn a_chord_across_an_unseen_corner_is_no_wall() {
     assert_seeds_meet_the_targets(WellKind::Corner, &[5]);
+}
+
+/// A shadow reaching the wall (straight seed 9 at 1M points, 2 mm noise: 0.8 m of the long wall and
+/// the floor in front of it unseen). The floor outline retreats around it in 28 fine steps and 2 m,
+/// more than a notch of clutter may be, and the wall was cut there (32 cm off, read as irregular).
+/// A notch without a single wall point, wholly on the chamber's side of the wall, is an unseen
+/// stretch: the wall goes on straight behind it.
+#[test]
+fn a_shadow_reaching_the_wall_is_no_notch() {
+    let m = run_at(WellKind::Straight, 9, 0.002, 1_000_000);
+    let missed = missed_targets(std::slice::from_ref(&m), &Targets::default());
+    assert!(missed.is_empty(), "{}", missed.join("\n"));
+}
+
+/// The issue-3 targets at the density of a low-resolution terrestrial scan (1M points; a station
+/// of a tripod scanner gives several million): every kind, seeds 1–3 with 2, 3 and 5 mm noise.
+#[test]
+fn dense_scans_meet_the_targets() {
+    let mut cases = Vec::new();
+    for kind in WellKind::SAMPLE_KINDS {
+        for (seed, noise) in [(1u64, 0.002), (2, 0.003), (3, 0.005)] {
+            cases.push((kind, seed, noise));
+        }
+    }
+    // two at a time: a 1M-point well peaks at ~0.4 GB
+    let rows: Vec<Metrics> = cases
+        .chunks(2)
+        .flat_map(|c| {
+            c.par_iter()
+                .map(|&(k, s, n)| run_at(k, s, n, 1_000_000))
+                .collect::<Vec<_>>()
+        })
+        .collect();
+    println!("{}", markdown_table(&rows));
+    let missed = missed_targets(&rows, &Targets::default());
+    assert!(missed.is_empty(), "{}", missed.join("\n"));
 }

@@ -346,22 +346,33 @@ fn merge_consistent(prims: &mut Vec<Prim>, l: &[[f64; 2]], max_r: f64) {
     let inliers = |line: &Line, pts: &[[f64; 2]], band: f64| {
         pts.iter().filter(|q| line.side(**q).abs() <= band).count() as f64 / pts.len().max(1) as f64
     };
+    // the chamber is on the left of the outline's direction when it runs counter-clockwise
+    let inner_sign = if metrics::area(l) >= 0.0 { 1.0 } else { -1.0 };
     let mut changed = true;
     while changed && prims.len() > 3 {
         changed = false;
         let n = prims.len();
         'pairs: for i in 0..n {
             // The next piece, or the one after a notch of up to [`MAX_NOTCH_PIECES`] pieces (a
-            // cable, a bracket or a cable rack against the wall).
+            // cable, a bracket or a cable rack against the wall), or after a longer notch without
+            // any wall point that the floor outline makes into the chamber ([`MAX_BLIND_NOTCH`]).
             let mut notch = 0.0;
-            for skip in 0..=MAX_NOTCH_PIECES {
+            let mut blind = true;
+            for skip in 0..=MAX_BLIND_NOTCH_PIECES {
                 if n < 4 + skip {
                     break;
                 }
                 let j = (i + 1 + skip) % n;
                 if skip > 0 {
-                    notch += rough_len(&prims[(i + skip) % n], l);
-                    if notch >= MAX_NOTCH {
+                    let p = &prims[(i + skip) % n];
+                    notch += rough_len(p, l);
+                    blind &= p.walls == 0;
+                    let fits = if blind {
+                        notch < MAX_BLIND_NOTCH
+                    } else {
+                        skip <= MAX_NOTCH_PIECES && notch < MAX_NOTCH
+                    };
+                    if !fits {
                         break;
                     }
                 }
@@ -389,6 +400,19 @@ fn merge_consistent(prims: &mut Vec<Prim>, l: &[[f64; 2]], max_r: f64) {
                 {
                     continue;
                 }
+                // Beyond the ordinary notch, only an unseen stretch: the floor outline retreats
+                // into the chamber (every vertex on the chamber's side of the wall, within its
+                // band) because no station saw the floor or the wall there.
+                if (skip > MAX_NOTCH_PIECES || notch >= MAX_NOTCH)
+                    && !(1..=skip).all(|k| {
+                        let p = &prims[(i + k) % n];
+                        piece_points(l, p.s, p.len)
+                            .iter()
+                            .all(|q| inner_sign * line.side(*q) >= -band)
+                    })
+                {
+                    continue;
+                }
                 // The notch's own wall points are not on this wall; its vertices are.
                 prims.rotate_left(i);
                 let last = prims.remove(1 + skip);
@@ -409,6 +433,12 @@ fn merge_consistent(prims: &mut Vec<Prim>, l: &[[f64; 2]], max_r: f64) {
 /// (Sweep of 100 wells: 3 pieces / 0.4 m 69 meet every target, 8 / 1.0 m 78, 12 / 1.5 m 77.)
 const MAX_NOTCH_PIECES: usize = 8;
 const MAX_NOTCH: f64 = 1.0;
+/// A notch without a single wall point that lies wholly on the chamber's side of the wall (the
+/// floor outline retreating around a stretch no station saw: a shadow reaching the wall) may be
+/// longer: on dense scans the outline's fine steps make it tens of pieces (straight-s9 at 1M
+/// points: 28 pieces, 2 m of outline beside a 0.8 m unseen stretch of wall).
+const MAX_BLIND_NOTCH_PIECES: usize = 64;
+const MAX_BLIND_NOTCH: f64 = 3.0;
 
 /// The circle that `pts` lie on far closer than on `line` (a chord of a rounded corner), if any.
 fn bent(line: &Line, pts: &[[f64; 2]], max_r: f64) -> Option<Circle> {
