@@ -542,6 +542,12 @@ fn sample_network_real_pipeline() {
             "  false links {:?} at confidence {:.2?}",
             o.false_links, o.false_confidence
         );
+        let mut tc = o.true_confidence.clone();
+        tc.sort_by(f64::total_cmp);
+        println!(
+            "  true-link confidences (lowest five): {:.2?}",
+            &tc[..tc.len().min(5)]
+        );
         // Why each missed true link was missed: its ports (as the pipeline found them) and the
         // duct-line angles, height step and radii the matcher gates on.
         let mut by_true: BTreeMap<String, Vec<&wellbim::db::assets::PortAsset>> = BTreeMap::new();
