@@ -452,7 +452,7 @@ fn sample_network_links_survive_port_errors() {
 fn sample_network_links_degrade_gracefully() {
     // (position σ, direction σ, least recall): at 3 cm the cross-section residuals reach the
     // bundle tolerance (10 cm) and links are lost, but none of the false ones is confident
-    for (pos, dir, recall) in [(0.02, 4.0, 0.9), (0.03, 6.0, 0.6)] {
+    for (pos, dir, recall) in [(0.02, 4.0, 0.9), (0.03, 6.0, 0.7)] {
         let noise = PortNoise {
             position: pos,
             direction_deg: dir,

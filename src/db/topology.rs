@@ -54,7 +54,9 @@ impl Default for LinkOptions {
     fn default() -> Self {
         LinkOptions {
             max_distance: 150.0,
-            max_angle_deg: 12.0,
+            // 2.5 σ of a port direction's error at 6° (ports extrapolated from cables the scan saw
+            // only up to a metre or two before their wall): 12° lost 11 of 100 true links there
+            max_angle_deg: 15.0,
             max_slope: 0.15,
             // wide: a cables stage measures radii to a few mm, and sample radii span 20–45 mm, so
             // the radius is soft evidence (in the confidence), the gate only drops clear misfits
