@@ -14,7 +14,7 @@ use export_support::validate;
 use std::collections::{BTreeMap, BTreeSet};
 use wellbim::db::assets::AssetSet;
 use wellbim::db::{Database, Georef, Selection, WellInput};
-use wellbim::eval::network::match_ports;
+use wellbim::eval::network::{canon, match_ports, pair, port_id as port};
 use wellbim::georef::{fit_control_points, Crs, FitOptions};
 use wellbim::pipeline::types::{
     AlphaInfo, Cable, CableEnd, Chamber, Reconstruction, Source, RECONSTRUCTION_SCHEMA,
@@ -173,25 +173,6 @@ fn input(id: &str, rec: Reconstruction, w: &wellbim::sample::network::NetworkWel
         attrs: Default::default(),
         params: serde_json::Value::Null,
     }
-}
-
-fn port(w: &str, c: &str, e: usize) -> String {
-    format!("{w}/{c}:{}", if e == 0 { "a" } else { "b" })
-}
-
-fn pair(x: String, y: String) -> (String, String) {
-    if x <= y {
-        (x, y)
-    } else {
-        (y, x)
-    }
-}
-
-fn canon(mut v: Vec<String>) -> Vec<String> {
-    if v.first() > v.last() {
-        v.reverse();
-    }
-    v
 }
 
 /// The true links and runs once the ports in `missing` (well, cable, end) are gone: a run is split

@@ -92,7 +92,8 @@ fn is_piece(part: &[String], whole: &[String]) -> bool {
             .any(|w| w == part || w == rev.as_slice())
 }
 
-fn pair(x: String, y: String) -> (String, String) {
+/// A link as an order-independent pair of port ids (the smaller first).
+pub fn pair(x: String, y: String) -> (String, String) {
     if x <= y {
         (x, y)
     } else {
@@ -100,7 +101,8 @@ fn pair(x: String, y: String) -> (String, String) {
     }
 }
 
-fn canon(mut v: Vec<String>) -> Vec<String> {
+/// A run as a sequence of `well/cable` ids in one canonical direction (first ≤ last).
+pub fn canon(mut v: Vec<String>) -> Vec<String> {
     if v.first() > v.last() {
         v.reverse();
     }
