@@ -748,7 +748,11 @@ fn join_fragments(cables: Vec<refine::Refined>, opts: &CableOptions, h: f64) -> 
     if n < 2 {
         return cables;
     }
-    let short = opts.max_gap + 2.0 * h;
+    // A bend hidden over more than the skeleton bridge (a cable rising from the floor to its duct
+    // behind another, seen before and after the bend) still passes the circular-bend test; up to
+    // twice the gap the skeleton bridges (1M-point wells, seeds 1-3: 82 -> 80 cables of 75,
+    // 9 -> 7 split; the 60k wells 12 -> 10 count error)
+    let short = 2.0 * opts.max_gap + 2.0 * h;
     let long = 4.0 * opts.max_gap;
     let ends: Vec<[(V3, V3); 2]> = cables
         .iter()
