@@ -130,10 +130,6 @@ impl CableSummary {
         observed: Option<Vec<f64>>,
     ) -> CableSummary {
         let m = cables::cable_metrics(found, truth);
-        Self::from_metrics(m, observed)
-    }
-
-    fn from_metrics(m: cables::CableMetrics, observed: Option<Vec<f64>>) -> CableSummary {
         let t = CableTargets::default();
         let n = m.cables.len();
         let mean = |v: &mut dyn Iterator<Item = f64>| {

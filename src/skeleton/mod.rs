@@ -900,40 +900,36 @@ fn join_fragments(cables: Vec<refine::Refined>, opts: &CableOptions, h: f64) -> 
     out
 }
 
-/// Drops a piece when most of it (60 %) lies on a longer piece's axis (within max(1.5 cm, R/2)).
+/// Drops a piece when most of it (60 %) lies on a longer piece's axis: within max(1.5 cm, R/2)
+/// when their radii agree, within 0.35 (R1 + R2) when they do not.
 fn drop_duplicates(mut cables: Vec<refine::Refined>) -> Vec<refine::Refined> {
     cables.sort_by(|a, b| polyline_length(&b.pts).total_cmp(&polyline_length(&a.pts)));
     let mut kept: Vec<refine::Refined> = Vec::with_capacity(cables.len());
     for mut c in cables {
-        let tol = (0.5 * c.radius).max(0.015);
-        let on_axis = |pts: &[V3], k: &refine::Refined| -> Vec<bool> {
+        let on_axis = |pts: &[V3], k: &refine::Refined, tol: f64| -> Vec<bool> {
             pts.iter()
                 .map(|p| k.pts.windows(2).any(|w| point_segment(*p, w[0], w[1]).0 < tol))
                 .collect()
         };
         let mut dup = false;
         for k in &kept {
-            if (k.radius - c.radius).abs() > 0.2 * k.radius.max(c.radius) + 0.003 {
-                // Radii that disagree: still one cable when the axis runs inside the longer
-                // one's body (two cables' axes are at least r1 + r2 apart; a touching partner is
-                // there, a second trace of an envelope or of a partial arc is well inside).
-                let deep = 0.35 * (k.radius + c.radius);
-                let n_in = c
-                    .pts
-                    .iter()
-                    .filter(|p| k.pts.windows(2).any(|w| point_segment(**p, w[0], w[1]).0 < deep))
-                    .count();
-                if 10 * n_in >= 6 * c.pts.len() {
-                    dup = true;
-                    break;
-                }
-                continue;
-            }
-            let on = on_axis(&c.pts, k);
+            let agree = (k.radius - c.radius).abs() <= 0.2 * k.radius.max(c.radius) + 0.003;
+            // Radii that disagree: still one cable when the axis runs inside the longer one's
+            // body (two cables' axes are at least r1 + r2 apart; a touching partner is there, a
+            // second trace of an envelope or of a partial arc is well inside).
+            let tol = if agree {
+                (0.5 * c.radius).max(0.015)
+            } else {
+                0.35 * (k.radius + c.radius)
+            };
+            let on = on_axis(&c.pts, k, tol);
             let n_on = on.iter().filter(|x| **x).count();
             if 10 * n_on >= 6 * c.pts.len() {
                 dup = true;
                 break;
+            }
+            if !agree {
+                continue;
             }
             // A piece whose end runs along a longer one (two traces of one cable overlapping by
             // more than the coaxial join's reach): the overlap is cut down to one vertex, so the
