@@ -30,7 +30,7 @@ fn demo_network_exports_in_every_format_and_version_validate() {
     );
     assert_eq!(net.imported.len(), net.wells);
     // the links against the truth (1M-point scans): measured 4 of the 7 true links, none false,
-    // and the 3 runs found are each a part of a true run
+    // and every run found is a part of a true run (2 runs since the bend join, 1 of them whole)
     let sc = &net.score;
     println!("demo network: {sc:?}");
     assert!(sc.false_links.is_empty(), "false links {:?}", sc.false_links);
