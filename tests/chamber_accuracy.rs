@@ -172,6 +172,15 @@ fn a_reflex_corner_follows_the_floor_seen_around_it() {
     assert_seeds_meet_the_targets(WellKind::Cross, &[12, 8]);
 }
 
+/// A reflex corner rounded by a 0.29 m fillet next to a wall a notch cuts short (tee seed 10: the
+/// wall piece beyond the fillet is 0.31 m long). The fillet's reach was bounded by that piece's
+/// length, so its tangent points (0.29 m from the corner) were refused and the corner came out
+/// sharp with a small rounding, 9 cm into the chamber. The bound is the far end of the wall piece.
+#[test]
+fn a_fillet_beside_a_short_wall_piece_is_kept() {
+    assert_seeds_meet_the_targets(WellKind::Tee, &[10]);
+}
+
 /// A corner no station saw (corner seed 5) is closed by its two walls. The short chord the alpha
 /// outline draws across it gets wall points only from the ends of those two walls, which used to
 /// make it count as a wall of its own (17.1 cm off).

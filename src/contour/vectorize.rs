@@ -805,7 +805,12 @@ fn corners_pass(prims: Vec<Prim>, l: &[[f64; 2]], tol: f64, max_r: f64) -> Vec<P
             continue;
         };
         let turn = if cross(la.d, lb.d) > 0.0 { 1.0 } else { -1.0 };
-        let reach = (0.9 * lens[a].min(lens[b])).min(0.8);
+        // How far from the corner its shape may reach: most of the way to the far end of either
+        // wall (a wall shortened by a notch beyond the corner still bounds its fillet by where it
+        // ends, not by its own length, which the fillet's tangent stretch is not part of).
+        let far_a = metrics::dist(l[prims[a].s % l.len()], corner);
+        let far_b = metrics::dist(l[(prims[b].s + prims[b].len) % l.len()], corner);
+        let reach = (0.9 * far_a.min(far_b)).min(0.8);
         let off = (1.5 * tol)
             .max(4.0 * line_sigma(&la, &prims[a].support))
             .max(4.0 * line_sigma(&lb, &prims[b].support));
