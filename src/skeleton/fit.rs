@@ -125,7 +125,7 @@ fn seed_circle(q: &[[f64; 2]], fp: &FitParams, rng: &mut crate::rng::Rng) -> Opt
         .filter_map(|p| {
             let (dx, dy) = (p[0] - out.0.c[0], p[1] - out.0.c[1]);
             let e = (dx * dx + dy * dy).sqrt() - out.0.r;
-            (e.abs() < 1.5 * fp.eps).then(|| ((p[1] - out.0.c[1]).atan2(p[0] - out.0.c[0]), e))
+            (e.abs() < 1.5 * fp.eps).then(|| (pseudo_angle(p[0] - out.0.c[0], p[1] - out.0.c[1]), e))
         })
         .collect();
     if res.len() >= 12 {
@@ -139,6 +139,17 @@ fn seed_circle(q: &[[f64; 2]], fp: &FitParams, rng: &mut crate::rng::Rng) -> Opt
         }
     }
     Some(out)
+}
+
+/// A strictly increasing function of `dy.atan2(dx)` (values in (−2, 2]) without the arctangent: for
+/// ordering points around a circle.
+fn pseudo_angle(dx: f64, dy: f64) -> f64 {
+    let t = dx / (dx.abs() + dy.abs());
+    if dy < 0.0 {
+        t - 1.0
+    } else {
+        1.0 - t
+    }
 }
 
 fn fit_seed(pts: &[V3], index: &SpatialIndex, s: usize, fp: &FitParams) -> Option<(AxisPoint, f64)> {
@@ -265,4 +276,26 @@ pub fn arc_stats(angles: &mut [f64]) -> (f64, f64) {
         }
     }
     (std::f64::consts::TAU - g1, g2)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::pseudo_angle;
+
+    #[test]
+    fn pseudo_angle_orders_like_atan2() {
+        let mut pts: Vec<(f64, f64)> = (0..720)
+            .map(|i| {
+                let a = -std::f64::consts::PI + (i as f64 + 0.5) * std::f64::consts::TAU / 720.0;
+                let r = 0.01 + 0.003 * (i % 7) as f64;
+                (r * a.cos(), r * a.sin())
+            })
+            .collect();
+        pts.push((-0.02, 0.0)); // atan2 = π, the largest
+        let mut by_atan = pts.clone();
+        by_atan.sort_by(|a, b| a.1.atan2(a.0).total_cmp(&b.1.atan2(b.0)));
+        let mut by_pseudo = pts;
+        by_pseudo.sort_by(|a, b| pseudo_angle(a.0, a.1).total_cmp(&pseudo_angle(b.0, b.1)));
+        assert_eq!(by_atan, by_pseudo);
+    }
 }

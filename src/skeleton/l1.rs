@@ -101,10 +101,16 @@ pub fn l1_medial(
                     for &k in &xn {
                         let w = sub(xi, x[k]);
                         let r2 = dot(w, w);
-                        c.add(x[k], theta(r2, h));
+                        let th = theta(r2, h);
+                        c.add(x[k], th);
                         if k != i {
-                            let r2 = r2.max(1e-12 * h * h);
-                            let b = theta(r2, h) / r2;
+                            let floor = 1e-12 * h * h;
+                            let (r2, th) = if r2 < floor {
+                                (floor, theta(floor, h))
+                            } else {
+                                (r2, th)
+                            };
+                            let b = th / r2;
                             rep = add(rep, scale(w, b));
                             bd += b;
                         }
