@@ -181,6 +181,15 @@ fn a_fillet_beside_a_short_wall_piece_is_kept() {
     assert_seeds_meet_the_targets(WellKind::Tee, &[10]);
 }
 
+/// Brackets on a wall and the fillet at its end in the wall line's support (tee seed 14, cross
+/// seed 10): three rounds of 3 σ trimming left the line rotated by a centimetre, a short piece of
+/// the wall beside it got a line of its own (tee seed 14), and the outlines were 8.6 and 3.5 cm off.
+#[test]
+fn a_wall_line_is_fitted_to_the_wall_not_to_its_brackets() {
+    assert_seeds_meet_the_targets(WellKind::Tee, &[14]);
+    assert_seeds_meet_the_targets(WellKind::Cross, &[10]);
+}
+
 /// A corner no station saw (corner seed 5) is closed by its two walls. The short chord the alpha
 /// outline draws across it gets wall points only from the ends of those two walls, which used to
 /// make it count as a wall of its own (17.1 cm off).

@@ -119,13 +119,21 @@ pub(crate) fn mad(v: &mut [f64]) -> f64 {
     *m
 }
 
-/// A line fitted robustly: two rounds of dropping points beyond 3 robust sigmas (at least `floor`).
+/// Trimming rounds of [`fit_line_robust`] and their cut in robust standard deviations. Three rounds
+/// at 3 σ left a wall's line where the first least-squares fit put it when brackets on the wall
+/// and the fillet at its end were in the support (rotated by a centimetre, its σ doubled); five
+/// rounds at 2.5 σ reach the wall's own points. (At 2 σ a line can settle on one cluster.)
+const LINE_TRIM_ROUNDS: usize = 5;
+const LINE_TRIM_CUT: f64 = 2.5;
+
+/// A line fitted robustly: [`LINE_TRIM_ROUNDS`] rounds of dropping points beyond
+/// [`LINE_TRIM_CUT`] robust sigmas (at least `floor`) and refitting the rest.
 pub(crate) fn fit_line_robust(pts: &[[f64; 2]], hint: [f64; 2], floor: f64) -> Option<Line> {
     let (mut line, _) = fit_line(pts, Some(hint))?;
     let mut keep: Vec<[f64; 2]> = Vec::with_capacity(pts.len());
-    for _ in 0..2 {
+    for _ in 0..LINE_TRIM_ROUNDS {
         let mut res: Vec<f64> = pts.iter().map(|p| line.side(*p)).collect();
-        let cut = (3.0 * 1.4826 * mad(&mut res)).max(floor);
+        let cut = (LINE_TRIM_CUT * 1.4826 * mad(&mut res)).max(floor);
         keep.clear();
         keep.extend(pts.iter().filter(|p| line.side(**p).abs() <= cut));
         if keep.len() < 2 {
