@@ -411,9 +411,11 @@ fn match_bundle(
     let assign = |t: [f64; 2]| -> (f64, Vec<usize>) {
         let mut order: Vec<(f64, usize)> = (0..ks.len())
             .filter(|&m| resid(m, t) <= tol)
-            // the layout decides (a pair within tolerance counts up to one); angles and radii,
-            // which cannot tell neighbouring ducts of a bank apart, only break ties
-            .map(|m| (weight(resid(m, t)) + 0.1 * fit[m], m))
+            // the layout decides (a pair within tolerance counts up to one); angles and radii
+            // cannot tell neighbouring ducts of a bank apart (a few tenths of a degree, the same
+            // radius class), but a pair whose ends do not face each other or whose radii differ
+            // is weaker evidence for a layout: it counts up to 40 % less
+            .map(|m| (weight(resid(m, t)) * (0.6 + 0.4 * fit[m]), m))
             .collect();
         order.sort_by(|x, y| y.0.total_cmp(&x.0).then(x.1.cmp(&y.1)));
         let mut used: HashSet<usize> = HashSet::new();
