@@ -190,6 +190,19 @@ fn a_wall_line_is_fitted_to_the_wall_not_to_its_brackets() {
     assert_seeds_meet_the_targets(WellKind::Cross, &[10]);
 }
 
+/// The chord of a 0.3 m reflex fillet at 5 mm range noise (1M points, cross seed 11 and tee seed
+/// 5): its wall points lie on the fillet's circle with about half the scatter they have about the
+/// chord, less than the factor 2 the curved-chord rule asked, so the chord stood as a wall and the
+/// corners at its ends got 2 cm fillets (3.0 and 3.4 cm off).
+#[test]
+fn a_noisy_chord_of_a_fillet_is_an_arc() {
+    for (kind, seed) in [(WellKind::Cross, 11), (WellKind::Tee, 5)] {
+        let m = run_at(kind, seed, 0.005, 1_000_000);
+        let missed = missed_targets(std::slice::from_ref(&m), &Targets::default());
+        assert!(missed.is_empty(), "{}", missed.join("\n"));
+    }
+}
+
 /// A corner no station saw (corner seed 5) is closed by its two walls. The short chord the alpha
 /// outline draws across it gets wall points only from the ends of those two walls, which used to
 /// make it count as a wall of its own (17.1 cm off).

@@ -440,12 +440,18 @@ const MAX_NOTCH: f64 = 1.0;
 const MAX_BLIND_NOTCH_PIECES: usize = 64;
 const MAX_BLIND_NOTCH: f64 = 3.0;
 
+/// How much closer than on the line the points must lie on the circle ([`bent`]). It was 2: with
+/// 5 mm range noise (1M-point cross-s11 and tee-s5) the chord of a 0.3 m reflex fillet has a
+/// robust σ of 6.7–8.7 mm against the circle's ~4 mm, so it stood as a wall and its two corners
+/// got 2 cm fillets (3.0 and 3.4 cm off). 1.7 and 1.5 gave the same sweeps.
+const BENT_RATIO: f64 = 1.7;
 /// The circle that `pts` lie on far closer than on `line` (a chord of a rounded corner), if any.
 fn bent(line: &Line, pts: &[[f64; 2]], max_r: f64) -> Option<Circle> {
     let c = fit_circle_robust(pts, NOISE_FLOOR)?;
     let sigma_c = circle_sigma(&c, pts);
     let sigma_l = line_sigma(line, pts);
-    (c.r >= 0.05 && c.r <= max_r && sigma_l > NOISE_FLOOR && sigma_l > 2.0 * sigma_c.max(0.0015)).then_some(c)
+    (c.r >= 0.05 && c.r <= max_r && sigma_l > NOISE_FLOOR && sigma_l > BENT_RATIO * sigma_c.max(0.0015))
+        .then_some(c)
 }
 
 /// `pts` are curved rather than straight along `line` (see [`bent`]; radius up to `max_r`).
