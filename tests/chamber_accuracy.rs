@@ -147,6 +147,17 @@ fn assert_seeds_meet_the_targets(kind: WellKind, seeds: &[u64]) {
     assert!(missed.is_empty(), "{}", missed.join("\n"));
 }
 
+/// Every issue-3 target on the given (kind, seed, noise) wells at 1M points: the wells of the 1M
+/// sweep that a contour rule was written for.
+fn assert_dense_cases_meet_the_targets(cases: &[(WellKind, u64, f64)]) {
+    let rows: Vec<Metrics> = cases
+        .par_iter()
+        .map(|&(k, s, n)| run_at(k, s, n, 1_000_000))
+        .collect();
+    let missed = missed_targets(&rows, &Targets::default());
+    assert!(missed.is_empty(), "{}", missed.join("\n"));
+}
+
 /// Corners rounded with a big fillet (0.58–0.69 m on corner seeds 7, 13, 19 and 25): the outline's
 /// segmentation cuts the fillet into arcs and chords of different radii; one chord used to stand
 /// as a wall of its own, splitting the corner into two sharp ones (up to 15.5 cm off, or the well
@@ -182,7 +193,7 @@ fn a_fillet_beside_a_short_wall_piece_is_kept() {
 }
 
 /// Brackets on a wall and the fillet at its end in the wall line's support (tee seed 14, cross
-/// seed 10): three rounds of 3 σ trimming left the line rotated by a centimetre, a short piece of
+/// seed 10): two rounds of 3 σ trimming left the line rotated by a centimetre, a short piece of
 /// the wall beside it got a line of its own (tee seed 14), and the outlines were 8.6 and 3.5 cm off.
 #[test]
 fn a_wall_line_is_fitted_to_the_wall_not_to_its_brackets() {
@@ -196,11 +207,7 @@ fn a_wall_line_is_fitted_to_the_wall_not_to_its_brackets() {
 /// corners at its ends got 2 cm fillets (3.0 and 3.4 cm off).
 #[test]
 fn a_noisy_chord_of_a_fillet_is_an_arc() {
-    for (kind, seed) in [(WellKind::Cross, 11), (WellKind::Tee, 5)] {
-        let m = run_at(kind, seed, 0.005, 1_000_000);
-        let missed = missed_targets(std::slice::from_ref(&m), &Targets::default());
-        assert!(missed.is_empty(), "{}", missed.join("\n"));
-    }
+    assert_dense_cases_meet_the_targets(&[(WellKind::Cross, 11, 0.005), (WellKind::Tee, 5, 0.005)]);
 }
 
 /// A corner no station saw (corner seed 5) is closed by its two walls. The short chord the alpha
@@ -218,9 +225,7 @@ fn a_chord_across_an_unseen_corner_is_no_wall() {
 /// stretch: the wall goes on straight behind it.
 #[test]
 fn a_shadow_reaching_the_wall_is_no_notch() {
-    let m = run_at(WellKind::Straight, 9, 0.002, 1_000_000);
-    let missed = missed_targets(std::slice::from_ref(&m), &Targets::default());
-    assert!(missed.is_empty(), "{}", missed.join("\n"));
+    assert_dense_cases_meet_the_targets(&[(WellKind::Straight, 9, 0.002)]);
 }
 
 /// The issue-3 targets at the density of a low-resolution terrestrial scan (1M points; a station

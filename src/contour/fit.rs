@@ -119,7 +119,7 @@ pub(crate) fn mad(v: &mut [f64]) -> f64 {
     *m
 }
 
-/// Trimming rounds of [`fit_line_robust`] and their cut in robust standard deviations. Three rounds
+/// Trimming rounds of [`fit_line_robust`] and their cut in robust standard deviations. Two rounds
 /// at 3 σ left a wall's line where the first least-squares fit put it when brackets on the wall
 /// and the fillet at its end were in the support (rotated by a centimetre, its σ doubled); five
 /// rounds at 2.5 σ reach the wall's own points. (At 2 σ a line can settle on one cluster.)
