@@ -32,11 +32,13 @@ fn recon(i: usize) -> Reconstruction {
                         point: [-1.2, y, 0.8],
                         wall: Some(3),
                         direction: [-1.0, 0.0, 0.0],
+                        unseen: 0.0,
                     },
                     CableEnd {
                         point: [1.2, y, 0.8],
                         wall: Some(1),
                         direction: [1.0, 0.0, 0.0],
+                        unseen: 0.0,
                     },
                 ],
             }

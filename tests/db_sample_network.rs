@@ -89,6 +89,7 @@ fn reconstruction_from_truth(
                     } else {
                         [d[0] / l, d[1] / l, d[2] / l]
                     },
+                    unseen: 0.0,
                 }
             };
             let ends = vec![end(0), end(1)];
@@ -469,9 +470,10 @@ fn sample_network_links_degrade_gracefully() {
 fn sample_network_real_pipeline() {
     use wellbim::pipeline::{reconstruct, ReconstructOptions};
     use wellbim::Progress;
-    // 40k points per well (the default of `wellbim sample --network`) and 1M (a low-resolution
-    // terrestrial scan, the demo's network)
+    // the demo's network (4 wells), 40k points per well (the default of `wellbim sample
+    // --network`) and 1M (a low-resolution terrestrial scan, the demo's density)
     for (seed, wells, points) in [
+        (1u64, 4usize, 1_000_000usize),
         (1u64, 8usize, 40_000usize),
         (2, 10, 40_000),
         (3, 12, 40_000),

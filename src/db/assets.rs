@@ -74,6 +74,10 @@ pub struct PortAsset {
     /// Unit direction pointing out of the well.
     pub direction: [f64; 3],
     pub radius: f64,
+    /// Length (m) of the cable's continuation to this port that the scan did not see (0: seen up
+    /// to the wall). Widens the port's tolerances in the network matching.
+    #[serde(default)]
+    pub unseen: f64,
 }
 
 /// A duct joining a port of one well to a port of another.

@@ -115,16 +115,23 @@ fn norm3(v: [f64; 3]) -> f64 {
 
 /// Where a cable end meets the wall: the end itself when it is near the outline (or attributed to
 /// a wall by the pipeline and no wall is within reach of its continuation), else the continuation's
-/// crossing with the outline within [`PORT_MAX_EXTRAPOLATION`]. None: not a port.
+/// crossing with the outline within [`PORT_MAX_EXTRAPOLATION`]. None: not a port. With the
+/// position, the length of the cable's continuation to it that the scan did not see (the
+/// pipeline's own extension to the wall plus this continuation).
 fn port_position(
     contour: &[[f64; 2]],
     centerline: &[[f64; 3]],
     end: usize,
     e: &crate::pipeline::types::CableEnd,
-) -> Option<[f64; 3]> {
+) -> Option<([f64; 3], f64)> {
     let p = e.point;
+    let seen_unseen = if e.unseen.is_finite() {
+        e.unseen.max(0.0)
+    } else {
+        0.0
+    };
     if boundary_distance(contour, [p[0], p[1]]) <= PORT_MAX_WALL_DISTANCE {
-        return Some(p);
+        return Some((p, seen_unseen));
     }
     let extrapolated = point_in_polygon(contour, [p[0], p[1]])
         .then(|| end_chord(centerline, end, e.direction))
@@ -137,10 +144,13 @@ fn port_position(
             let t = ray_to_boundary(contour, [p[0], p[1]], [d[0] / h, d[1] / h])?;
             (t <= PORT_MAX_EXTRAPOLATION).then(|| {
                 let slope = (d[2] / h).clamp(-0.15, 0.15);
-                [p[0] + d[0] / h * t, p[1] + d[1] / h * t, p[2] + slope * t]
+                (
+                    [p[0] + d[0] / h * t, p[1] + d[1] / h * t, p[2] + slope * t],
+                    seen_unseen + t * slope.hypot(1.0),
+                )
             })
         });
-    extrapolated.or(e.wall.map(|_| p))
+    extrapolated.or(e.wall.map(|_| (p, seen_unseen)))
 }
 const NECK_SEGMENTS: usize = 32;
 
@@ -406,7 +416,7 @@ pub fn georeference(input: &WellInput) -> Result<WellRecord> {
             if dn.is_nan() || dn <= 0.0 || !dn.is_finite() || e.point.iter().any(|v| !v.is_finite()) {
                 continue;
             }
-            let Some(position) = port_position(&contour, &c.centerline, k, e) else {
+            let Some((position, unseen)) = port_position(&contour, &c.centerline, k, e) else {
                 continue;
             };
             ports.push(PortAsset {
@@ -425,6 +435,7 @@ pub fn georeference(input: &WellInput) -> Result<WellRecord> {
                 position: t.apply_point(position),
                 direction: t.apply_direction(e.direction),
                 radius: c.radius * s,
+                unseen: unseen * s,
             });
             port_ends.push((k, e.wall));
         }

@@ -173,6 +173,7 @@ pub fn sample_network(n: usize) -> AssetSet {
             position: west,
             direction: [-1.0, 0.0, 0.0],
             radius: 0.04,
+            unseen: 0.0,
         });
         set.ports.push(PortAsset {
             id: format!("P-{:04}-E", i + 1),
@@ -181,6 +182,7 @@ pub fn sample_network(n: usize) -> AssetSet {
             position: east,
             direction: [1.0, 0.0, 0.0],
             radius: 0.04,
+            unseen: 0.0,
         });
         if tee {
             // branch from the main cable's middle to the north arm's wall
@@ -204,6 +206,7 @@ pub fn sample_network(n: usize) -> AssetSet {
                 position: b,
                 direction: [0.0, 1.0, 0.0],
                 radius: 0.03,
+                unseen: 0.0,
             });
         }
         if i > 0 {

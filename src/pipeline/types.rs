@@ -85,6 +85,12 @@ pub struct CableEnd {
     pub wall: Option<usize>,
     /// Unit direction pointing out of the chamber along the cable.
     pub direction: [f64; 3],
+    /// Length (m) of the centreline's last stretch up to `point` that no scan point supports: the
+    /// straight continuation of the cable to its wall. 0 when the cable was seen up to its end.
+    /// The further a duct entry was continued, the less its place on the wall and its direction
+    /// are known (the network matching allows for it).
+    #[serde(default)]
+    pub unseen: f64,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -965,6 +965,7 @@ fn finish(c: refine::Refined, ctx: &CableContext, opts: &CableOptions, z_range: 
     let mut pts = resample(&c.pts, opts.output_step);
     let t0 = trace::end_tangent(&pts, true, 0.15);
     let t1 = trace::end_tangent(&pts, false, 0.15);
+    let fitted_ends = [pts[0], pts[pts.len() - 1]];
     let e0 = walls::extend_end(
         pts[0],
         t0,
@@ -999,10 +1000,13 @@ fn finish(c: refine::Refined, ctx: &CableContext, opts: &CableOptions, z_range: 
         centerline: pts,
         ends: [e0, e1]
             .iter()
-            .map(|e| CableEnd {
+            .zip(fitted_ends)
+            .map(|(e, end)| CableEnd {
                 point: e.point,
                 wall: e.wall,
                 direction: e.direction,
+                // the continuation added above, from the last fitted point to the wall
+                unseen: if e.extended { norm(sub(e.point, end)) } else { 0.0 },
             })
             .collect(),
     }

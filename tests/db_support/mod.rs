@@ -234,6 +234,7 @@ pub fn reconstruction(w: &WorldWell, seed: u64) -> Reconstruction {
                         point: p,
                         wall: Some(0),
                         direction: d,
+                        unseen: 0.0,
                     }
                 })
                 .collect();
