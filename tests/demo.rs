@@ -29,21 +29,21 @@ fn demo_network_exports_in_every_format_and_version_validate() {
         net.failed
     );
     assert_eq!(net.imported.len(), net.wells);
-    // the links against the truth (1M-point scans): measured 4 of the 7 true links, none false,
-    // and every run found is a part of a true run (2 runs since the bend join, 1 of them whole)
+    // the links against the truth (1M-point scans): every true link and none false (4 of the 7
+    // before ports continued over unseen stretches could pair), and the runs are the true runs
     let sc = &net.score;
     println!("demo network: {sc:?}");
     assert!(sc.false_links.is_empty(), "false links {:?}", sc.false_links);
-    assert!(
-        sc.correct_links >= 4,
+    assert_eq!(
+        sc.correct_links, sc.true_links,
         "{} of {} true links",
-        sc.correct_links,
-        sc.true_links
+        sc.correct_links, sc.true_links
     );
     assert_eq!(
         sc.partial_runs, sc.found_runs,
         "runs that are no part of a true run"
     );
+    assert_eq!(sc.correct_runs, sc.true_runs, "runs as in the truth");
     assert_eq!(net.exports.len(), 3);
     for (path, r) in &net.exports {
         assert!(r.is_ok(), "demo export {} failed: {:?}", path.display(), r);

@@ -71,6 +71,22 @@ impl Default for LinkOptions {
     }
 }
 
+/// How much a port's unseen stretch (the continuation of its cable to the wall that the scan did not
+/// see, [`PortAsset::unseen`]) loosens what the matching expects of it. Over an unseen stretch a
+/// cable may still turn (a bend, a crossing under a rack, an S-bend before its duct), so its true
+/// entry lies sideways of the continued one by up to about `UNSEEN_LATERAL` metres per metre
+/// unseen (≈ 20°), and its direction is off by up to `UNSEEN_ANGLE_DEG` more than a seen port's
+/// (reached at `UNSEEN_FULL` metres unseen). Heights move less: cables keep their rack level.
+const UNSEEN_LATERAL: f64 = 0.35;
+const UNSEEN_VERTICAL: f64 = 0.1;
+const UNSEEN_ANGLE_DEG: f64 = 15.0;
+const UNSEEN_FULL: f64 = 1.0;
+
+/// The extra angle (degrees) a port's direction may be off for its unseen stretch.
+fn unseen_angle(unseen: f64) -> f64 {
+    UNSEEN_ANGLE_DEG * (unseen.max(0.0) / UNSEEN_FULL).min(1.0)
+}
+
 /// A link found by matching.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct FoundLink {
@@ -132,6 +148,9 @@ struct Candidate {
     angle_p: f64,
     angle_q: f64,
     dradius: f64,
+    /// Both ports face the duct line within `max_angle_deg` (without their unseen stretches'
+    /// allowance): only such pairs vote on a bundle's layout.
+    strict: bool,
 }
 
 /// Finds duct links between ports of different wells.
@@ -184,6 +203,12 @@ pub fn find_links(
         }
     }
     let cos_max = opts.max_angle_deg.to_radians().cos();
+    let cos_loose = |u: f64| {
+        (opts.max_angle_deg + unseen_angle(u))
+            .min(89.0)
+            .to_radians()
+            .cos()
+    };
     let mut cands: Vec<Candidate> = Vec::new();
     for &i in &usable {
         let p = &ports[i];
@@ -217,9 +242,10 @@ pub fn find_links(
                     };
                     let cp = pd[0] * u[0] + pd[1] * u[1];
                     let cq = -(qd[0] * u[0] + qd[1] * u[1]);
-                    if cp < cos_max || cq < cos_max {
+                    if cp < cos_loose(p.unseen) || cq < cos_loose(q.unseen) {
                         continue;
                     }
+                    let strict = cp >= cos_max && cq >= cos_max;
                     let dh = q.position[2] - p.position[2];
                     if dh.abs() > opts.max_slope * dist + 0.05 {
                         continue;
@@ -268,6 +294,7 @@ pub fn find_links(
                         angle_p,
                         angle_q,
                         dradius: dr,
+                        strict,
                     });
                 }
             }
@@ -339,14 +366,24 @@ struct Scored {
 /// one common translation (the bank's slope and any error of the line's direction), whatever ports
 /// are missing on either side. Every candidate pair proposes that translation; the proposal whose
 /// one-to-one assignment has the largest support (pairs within `bundle_tolerance`, weighted by their
-/// residual) wins, refined to the mean of its pairs.
+/// residual) wins, refined to the mean of its pairs. Only strict pairs (both ports facing the duct
+/// line within `max_angle_deg`) vote on the layout, with the residual of seen ports.
+///
+/// Ports the layout leaves unpaired may then still pair under that same layout when their cables
+/// were continued to the wall over unseen stretches ([`PortAsset::unseen`]): the residual a pair
+/// may have widens with its ports' unseen lengths (and a port's direction may be off by more, see
+/// [`UNSEEN_LATERAL`]). Such a pair cannot move the layout nor take a port from a pair it chose.
 fn match_bundle(
     ports: &[PortAsset],
     cands: &[Candidate],
-    ks: &[usize],
+    all: &[usize],
     wa: &str,
     opts: &LinkOptions,
 ) -> Vec<Scored> {
+    let ks: Vec<usize> = all.iter().copied().filter(|&k| cands[k].strict).collect();
+    if ks.is_empty() {
+        return Vec::new();
+    }
     let side = |k: usize| -> (usize, usize) {
         let c = &cands[k];
         if ports[c.p].well_id == wa {
@@ -458,7 +495,7 @@ fn match_bundle(
     };
     let (_, t, chosen, best_support) = hyps[bi].clone();
     const KAPPA: i32 = 4;
-    chosen
+    let mut out: Vec<Scored> = chosen
         .iter()
         .map(|&m| {
             let k = ks[m];
@@ -501,7 +538,88 @@ fn match_bundle(
                 confidence: geometric * distinct * unique,
             }
         })
-        .collect()
+        .collect();
+    // Ports left unpaired: pairs through unseen stretches, under the chosen layout.
+    let mut paired: HashSet<usize> = chosen
+        .iter()
+        .flat_map(|&m| {
+            let (i, j) = side(ks[m]);
+            [i, j]
+        })
+        .collect();
+    let unseen = |i: usize| ports[i].unseen.max(0.0);
+    // per remaining candidate: (residual in units of a seen pair's, metres, fit)
+    let loose: Vec<(usize, f64, f64, f64)> = all
+        .iter()
+        .filter_map(|&k| {
+            let (i, j) = side(k);
+            if paired.contains(&i) || paired.contains(&j) || unseen(i) + unseen(j) <= 0.0 {
+                return None;
+            }
+            let (a, b) = (xs(i), xs(j));
+            let d = [b[0] - a[0] - t[0], b[1] - a[1] - t[1]];
+            let spread =
+                |f: f64| (tol * tol + (f * unseen(i)).powi(2) + (f * unseen(j)).powi(2)).sqrt() / tol;
+            let r = (d[0] / spread(UNSEEN_LATERAL)).hypot(d[1] / spread(UNSEEN_VERTICAL));
+            if r > tol {
+                return None;
+            }
+            let c = &cands[k];
+            let sa = |u: f64| sig_a.hypot(unseen_angle(u) / 2.0);
+            let f = (-0.5
+                * ((c.angle_p / sa(ports[c.p].unseen)).powi(2)
+                    + (c.angle_q / sa(ports[c.q].unseen)).powi(2)
+                    + (c.dradius / sig_r).powi(2)))
+            .exp();
+            Some((k, r, d[0].hypot(d[1]), f))
+        })
+        .collect();
+    let mut order: Vec<usize> = (0..loose.len()).collect();
+    let w = |n: usize| weight(loose[n].1) * (0.6 + 0.4 * loose[n].3);
+    order.sort_by(|&x, &y| w(y).total_cmp(&w(x)).then(x.cmp(&y)));
+    let like = |r: f64| (-0.5 * (r / sig_p).powi(2)).exp();
+    // a loose pair is as sure as the layout it joins: against the best layout that pairs any port
+    // differently
+    let mut mine = chosen.clone();
+    mine.sort_unstable();
+    let rival_layout = hyps
+        .iter()
+        .filter(|h| {
+            let mut o = h.2.clone();
+            o.sort_unstable();
+            o != mine
+        })
+        .map(|h| h.3)
+        .fold(0.0, f64::max);
+    let layout_unique =
+        best_support.powi(KAPPA) / (best_support.powi(KAPPA) + rival_layout.powi(KAPPA)).max(1e-300);
+    for n in order {
+        let (k, r, metres, f) = loose[n];
+        let (i, j) = side(k);
+        if paired.contains(&i) || paired.contains(&j) {
+            continue;
+        }
+        paired.insert(i);
+        paired.insert(j);
+        // the best alternative for either port among the other loose pairs
+        let r_alt = loose
+            .iter()
+            .filter(|o| o.0 != k)
+            .filter(|o| {
+                let (x, y) = side(o.0);
+                x == i || y == j
+            })
+            .map(|o| o.1)
+            .fold(f64::INFINITY, f64::min);
+        let distinct = like(r) / (like(r) + like(r_alt)).max(1e-300);
+        let geometric = ((f * like(r)).max(1e-300).ln() / 4.0).exp();
+        out.push(Scored {
+            cand: k,
+            offset: metres,
+            confidence: geometric * distinct * layout_unique,
+        });
+    }
+    out
 }
 
 /// Chains cables through links into runs (≥ 2 cables). A cable continues through the port at its
@@ -603,4 +721,98 @@ pub fn polyline_distance(line: &[[f64; 2]], q: [f64; 2]) -> f64 {
     line.windows(2)
         .map(|w| seg_dist(w[0], w[1], q))
         .fold(f64::INFINITY, f64::min)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A bank of three ducts from well A (ports at x = 0, facing +x) to well B (x = 40, facing
+    /// −x); B's cross-section is A's moved by (+5 cm, −20 cm). `third` changes A's third port.
+    fn bank(third: impl Fn(&mut PortAsset)) -> Vec<PortAsset> {
+        let layout = [(0.0, 0.0, 0.022), (0.3, 0.3, 0.028), (0.15, 0.55, 0.036)];
+        let mut ports = Vec::new();
+        for (k, &(y, z, r)) in layout.iter().enumerate() {
+            let mut a = PortAsset {
+                id: format!("A/C{k}:a"),
+                well_id: "A".into(),
+                cable_id: format!("A/C{k}"),
+                position: [0.0, y, 10.0 + z],
+                direction: [1.0, 0.0, 0.0],
+                radius: r,
+                unseen: 0.0,
+            };
+            if k == 2 {
+                third(&mut a);
+            }
+            ports.push(a);
+            ports.push(PortAsset {
+                id: format!("B/C{k}:a"),
+                well_id: "B".into(),
+                cable_id: format!("B/C{k}"),
+                position: [40.0, y + 0.05, 9.8 + z],
+                direction: [-1.0, 0.0, 0.0],
+                radius: r,
+                unseen: 0.0,
+            });
+        }
+        ports
+    }
+
+    fn links(ports: &[PortAsset]) -> Vec<(String, String)> {
+        find_links(
+            ports,
+            &BTreeMap::new(),
+            &[],
+            &HashSet::new(),
+            &LinkOptions::default(),
+        )
+        .into_iter()
+        .map(|l| (l.port_a, l.port_b))
+        .collect()
+    }
+
+    fn pair(k: usize) -> (String, String) {
+        (format!("A/C{k}:a"), format!("B/C{k}:a"))
+    }
+
+    /// The third cable turned where the scan did not see it: its port, continued straight over
+    /// 1.3 m, is 40 cm sideways of its duct and 16° off. It still pairs with the one duct left,
+    /// and not when the same port claims to have been seen up to the wall.
+    #[test]
+    fn a_port_continued_over_an_unseen_stretch_pairs_within_its_wider_tolerance() {
+        let off = |p: &mut PortAsset, unseen: f64| {
+            p.position[1] += 0.4;
+            let a = 16f64.to_radians();
+            p.direction = [a.cos(), -a.sin(), 0.0];
+            p.unseen = unseen;
+        };
+        assert_eq!(links(&bank(|_| {})), vec![pair(0), pair(1), pair(2)]);
+        assert_eq!(links(&bank(|p| off(p, 1.3))), vec![pair(0), pair(1), pair(2)]);
+        assert_eq!(links(&bank(|p| off(p, 0.0))), vec![pair(0), pair(1)]);
+    }
+
+    /// An unseen stretch widens what a port may pair with, but not the layout: a port at the
+    /// height of another rack level (a ghost end, or a duct to somewhere else) stays unpaired, and
+    /// a widened port never takes a duct from a pair of seen ports.
+    #[test]
+    fn an_unseen_stretch_does_not_move_the_layout_or_take_a_seen_pair() {
+        let ghost = |p: &mut PortAsset| {
+            p.position[2] += 0.35;
+            p.unseen = 1.3;
+        };
+        assert_eq!(links(&bank(ghost)), vec![pair(0), pair(1)]);
+        // a widened port beside the second duct, with its radius: the seen pair keeps it
+        let mut ports = bank(|_| {});
+        ports.push(PortAsset {
+            id: "A/C9:a".into(),
+            well_id: "A".into(),
+            cable_id: "A/C9".into(),
+            position: [0.0, 0.32, 10.31],
+            direction: [1.0, 0.0, 0.0],
+            radius: 0.028,
+            unseen: 1.5,
+        });
+        assert_eq!(links(&ports), vec![pair(0), pair(1), pair(2)]);
+    }
 }
