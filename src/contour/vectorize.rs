@@ -933,6 +933,9 @@ const COVERAGE_BINS: usize = 10;
 const FILLET_COVERAGE: f64 = 0.3;
 
 /// Builds the segments; `Err(i)` names a primitive that collapsed (to drop before retrying).
+/// Consecutive lines turning by more than this (cos 150°) are a hairpin, not a corner.
+const HAIRPIN_COS: f64 = -0.866;
+
 fn build(prims: &mut [Prim], l: &[[f64; 2]], tol: f64) -> std::result::Result<Vec<Segment>, usize> {
     let n = prims.len();
     let m = l.len();
@@ -963,6 +966,14 @@ fn build(prims: &mut [Prim], l: &[[f64; 2]], tol: f64) -> std::result::Result<Ve
     }
     for j in 0..n {
         let i = (j + n - 1) % n;
+        // Two lines that turn back on each other (by more than 150°) are no corner of a chamber
+        // but a short piece fitted the wrong way round (a notch in the outline); their
+        // intersection would be a spike. The piece with fewer wall points goes.
+        if let (Geom::Line(a), Geom::Line(b)) = (prims[i].geom, prims[j].geom) {
+            if i != j && dot(a.d, b.d) < HAIRPIN_COS {
+                return Err(if prims[i].walls < prims[j].walls { i } else { j });
+            }
+        }
         if starts[j].is_none() || ends[i].is_none() {
             let (e, s) = junction(&prims[i].geom, &prims[j].geom, nominal(j), tol);
             ends[i].get_or_insert(e);
