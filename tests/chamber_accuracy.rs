@@ -228,6 +228,17 @@ fn a_shadow_reaching_the_wall_is_no_notch() {
     assert_dense_cases_meet_the_targets(&[(WellKind::Straight, 9, 0.002)]);
 }
 
+/// A corner well whose short arm wall comes out as arcs and short chords (corner seed 14 at 1M
+/// points, 5 mm noise). A one-vertex line piece at the foot of its fillet was fitted the wrong way
+/// round, and its intersection with the next wall drew a 7 cm spike into the chamber (5.0 cm off);
+/// two lines that turn back on each other are no corner, and the weaker piece goes. Without the
+/// spike the outline between the two long walls beside the arm wall turns 90° and back through
+/// short pieces only, which the kind must read as a convex and a reflex corner (it read straight).
+#[test]
+fn a_line_turning_back_is_no_spike_and_a_step_is_two_corners() {
+    assert_dense_cases_meet_the_targets(&[(WellKind::Corner, 14, 0.005)]);
+}
+
 /// The issue-3 targets at the density of a low-resolution terrestrial scan (1M points; a station
 /// of a tripod scanner gives several million): every kind, seeds 1–3 with 2, 3 and 5 mm noise.
 #[test]

@@ -4,7 +4,10 @@
 //! turn between consecutive long walls (through any fillet arcs or short pieces between them) is a
 //! corner, convex when it turns left (the outline is counter-clockwise), reflex when it turns right.
 //! Turns under 25° are not corners; a turn counts as `round(|turn| / 90°)` corners (at least one),
-//! so a semicircular end counts as two. Then:
+//! so a semicircular end counts as two. A path between two long walls that turns at least 60° one
+//! way and as far back, with the second wall at least 0.3 m that way off the first one's line, is
+//! a step (a short arm wall the vectoriser cut into arcs and chords): two corners, one each way.
+//! Then:
 //!
 //! | reflex | convex | kind |
 //! |---|---|---|
@@ -82,8 +85,11 @@ fn corners_with(segments: &[Segment], share: f64) -> Vec<Corner> {
     let mut out = Vec::new();
     for w in 0..long.len() {
         let (a, b) = (long[w], long[(w + 1) % long.len()]);
-        // Turn from the end of a to the start of b, through what lies between.
+        // Turn from the end of a to the start of b, through what lies between, with where the
+        // running turn peaks either way (and the point there).
         let mut turn = 0.0;
+        let mut hi = (0.0, segments[a].end());
+        let mut lo = (0.0, segments[a].end());
         let mut k = a;
         loop {
             let next = (k + 1) % n;
@@ -92,7 +98,39 @@ fn corners_with(segments: &[Segment], share: f64) -> Vec<Corner> {
                 break;
             }
             turn += segments[next].sweep();
+            if turn > hi.0 {
+                hi = (turn, segments[next].end());
+            }
+            if turn < lo.0 {
+                lo = (turn, segments[next].end());
+            }
             k = next;
+        }
+        // A step between two long walls: the path turns one way and then back, through short
+        // pieces only (a short arm wall cut into arcs and chords), and b lies that way off a's
+        // line by at least STEP_RISE. That is two corners, not the small net turn. (A wiggle of
+        // a garbled stretch also turns and turns back, but leaves b within centimetres of a's
+        // line: 0.1 m and less on the samples, against 0.8 m for a real arm wall.)
+        let step = STEP_TURN.to_radians();
+        let rise = {
+            let (ea, sb) = (segments[a].end(), segments[b].start());
+            let d = tangents(&segments[a]).1;
+            d[0] * (sb[1] - ea[1]) - d[1] * (sb[0] - ea[0])
+        };
+        let split = if hi.0 >= step && hi.0 - turn >= step && rise >= STEP_RISE {
+            Some((hi.0, hi.1))
+        } else if lo.0 <= -step && turn - lo.0 >= step && rise <= -STEP_RISE {
+            Some((lo.0, lo.1))
+        } else {
+            None
+        };
+        if let Some((first, at)) = split {
+            out.push(Corner { at, turn: first });
+            out.push(Corner {
+                at,
+                turn: turn - first,
+            });
+            continue;
         }
         let (sa, ea) = (segments[a].start(), segments[a].end());
         let (sb, eb) = (segments[b].start(), segments[b].end());
@@ -112,6 +150,12 @@ fn corners_with(segments: &[Segment], share: f64) -> Vec<Corner> {
     }
     out
 }
+
+/// Between two long walls, a running turn that goes this far one way (degrees) and at least as
+/// far back is two corners (see [`corners_with`]).
+const STEP_TURN: f64 = 60.0;
+/// ... when the second wall lies at least this far (metres) that way off the first wall's line.
+const STEP_RISE: f64 = 0.3;
 
 /// Douglas–Peucker tolerance (metres) of the simplified outline [`classify_kind`] reads when the
 /// pieces do not describe the walls.
@@ -290,6 +334,31 @@ mod tests {
                 [p[0] + u, p[1] - u]
             })
             .collect()
+    }
+
+    /// A corner well whose short arm wall (0.6 m) came out as four short chords, none a long wall:
+    /// between the two long walls beside it the outline turns 90° one way and 90° back. That is a
+    /// convex and a reflex corner (corner-s14 at 1M read as straight before); a wiggle that leaves
+    /// the next wall on the first one's line is not.
+    #[test]
+    fn a_step_through_short_pieces_is_two_corners() {
+        let step = |rise: f64| -> Vec<Segment> {
+            let mut v = vec![[0.0, 0.0], [4.0, 0.0], [4.0, 3.0], [1.6, 3.0]];
+            // the short wall down from (1.6, 3) by `rise`, in four chords zigzagging by 1 cm
+            for k in 1..=3 {
+                let x = 1.6 + if k % 2 == 1 { 0.01 } else { -0.01 };
+                v.push([x, 3.0 - rise * k as f64 / 4.0]);
+            }
+            v.push([1.6, 3.0 - rise]);
+            v.push([0.0, 3.0 - rise]);
+            v.push([0.0, 0.0]);
+            v.dedup();
+            v.pop();
+            edges(&v)
+        };
+        assert_eq!(classify_kind(&[], &step(0.6)), WellKind::Corner);
+        // the same chords over a 0.1 m rise: a notch in one wall, whose two sides are one wall
+        assert_eq!(classify_kind(&[], &step(0.1)), WellKind::Straight);
     }
 
     #[test]
