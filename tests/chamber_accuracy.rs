@@ -239,6 +239,15 @@ fn a_line_turning_back_is_no_spike_and_a_step_is_two_corners() {
     assert_dense_cases_meet_the_targets(&[(WellKind::Corner, 14, 0.005)]);
 }
 
+/// The alpha curve of cross seed 19 at 1M points (3 mm noise) levels from its third alpha on and
+/// falls again at the last two, where the outline cuts across a reflex corner; settling at the
+/// curve's global minimum took the last alpha (0.40 m) and the corner's 0.1 m fillet became a
+/// 0.73 m arc, 18.8 cm off. The curve has settled where it levels.
+#[test]
+fn the_alpha_curve_settles_where_it_levels() {
+    assert_dense_cases_meet_the_targets(&[(WellKind::Cross, 19, 0.003)]);
+}
+
 /// The issue-3 targets at the density of a low-resolution terrestrial scan (1M points; a station
 /// of a tripod scanner gives several million): every kind, seeds 1–3 with 2, 3 and 5 mm noise.
 #[test]

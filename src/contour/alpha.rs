@@ -461,6 +461,28 @@ pub fn vertex_curvature(contour: &[[f64; 2]], k: usize) -> Vec<f64> {
         .collect()
 }
 
+/// How many following alphas of the curvature complexity curve the settle test looks ahead.
+const SETTLE_WINDOW: usize = 3;
+
+/// Where the curvature complexity curve (`[alpha, complexity]`, alpha rising) has settled: the
+/// first alpha whose complexity is within `settle` of the curve's drop (its maximum minus) above
+/// the lowest complexity of the next [`SETTLE_WINDOW`] alphas. A curve that levels off and falls
+/// again much later (large alphas bridge reflex corners, and the outline gets simpler by cutting
+/// across them) settles where it levelled, not at the end of the second fall; a curve that keeps
+/// falling settles where it stops, as with the curve's global minimum.
+fn settled(curve: &[[f64; 2]], settle: f64) -> usize {
+    let cmax = curve.iter().map(|c| c[1]).fold(f64::MIN, f64::max);
+    (0..curve.len())
+        .find(|&i| {
+            let lo = curve[i..(i + SETTLE_WINDOW + 1).min(curve.len())]
+                .iter()
+                .map(|c| c[1])
+                .fold(f64::MAX, f64::min);
+            curve[i][1] <= lo + settle * (cmax - lo) + 1e-12
+        })
+        .unwrap_or(0)
+}
+
 /// Curvature complexity of a closed contour: the share of its vertices whose curvature
 /// ([`vertex_curvature`]) exceeds `threshold`.
 pub fn complexity(contour: &[[f64; 2]], k: usize, threshold: f64) -> f64 {
@@ -539,10 +561,7 @@ pub(crate) fn adaptive(pts: &Prepared, opts: &ContourOptions) -> Result<Shape> {
             format!("the alpha shape at alpha {alpha1:.4} m has no outline"),
         ));
     }
-    let cmax = curve.iter().map(|c| c[1]).fold(f64::MIN, f64::max);
-    let cmin = curve.iter().map(|c| c[1]).fold(f64::MAX, f64::min);
-    let limit = cmin + opts.settle * (cmax - cmin) + 1e-12;
-    let pick = curve.iter().position(|c| c[1] <= limit).unwrap_or(0);
+    let pick = settled(&curve, opts.settle);
     let chosen = curve[pick][0];
     let (outline, _) = mesh
         .outer_loop(chosen, &mut sc)
@@ -553,4 +572,36 @@ pub(crate) fn adaptive(pts: &Prepared, opts: &ContourOptions) -> Result<Shape> {
         boundary_check: alpha1,
         curve,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The curve of cross-s19 at 1M points: level from the third alpha on, then falling again at
+    /// the last two, where the outline cuts across a reflex corner. The global minimum picked the
+    /// last alpha (0.40 m, 14× the boundary check's; the corner came out as a 0.73 m arc, 18.8 cm
+    /// off); the curve settled at the third.
+    #[test]
+    fn a_curve_settles_where_it_levels_not_where_it_falls_again() {
+        let c = [
+            0.0704, 0.0667, 0.0556, 0.0560, 0.0562, 0.0599, 0.0599, 0.0599, 0.0601, 0.0574, 0.0579, 0.0585,
+            0.0590, 0.0599, 0.0609, 0.0633, 0.0662, 0.0620, 0.0504, 0.0418,
+        ];
+        let curve: Vec<[f64; 2]> = c
+            .iter()
+            .enumerate()
+            .map(|(i, &v)| [0.028 * 1.15f64.powi(i as i32), v])
+            .collect();
+        assert_eq!(settled(&curve, 0.1), 2);
+        // a curve that keeps falling settles where it stops
+        let falling: Vec<[f64; 2]> = [0.10, 0.09, 0.08, 0.07, 0.06, 0.05, 0.04, 0.04, 0.041]
+            .iter()
+            .enumerate()
+            .map(|(i, &v)| [i as f64, v])
+            .collect();
+        assert_eq!(settled(&falling, 0.1), 6);
+        // a flat curve at once
+        assert_eq!(settled(&[[0.01, 0.05], [0.02, 0.05], [0.03, 0.05]], 0.1), 0);
+    }
 }
