@@ -152,6 +152,31 @@ fn import_query_show_network() {
         "{}",
         text(&o)
     );
+    // the links for review: least confident first, filtered by confidence and well
+    let o = run(&["network", "links", "--db", &dbs, "--json"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let conf: Vec<f64> = v
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|l| l["confidence"].as_f64().unwrap())
+        .collect();
+    assert!(!conf.is_empty() && conf.windows(2).all(|w| w[0] <= w[1]), "{v}");
+    let o = run(&["network", "links", "--below", "0", "--db", &dbs, "--json"]);
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v.as_array().unwrap().len(), 0, "{v}");
+    let o = run(&["network", "links", "--well", "T-005", "--db", &dbs, "--json"]);
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let at = v.as_array().unwrap();
+    assert!(
+        !at.is_empty() && at.iter().all(|l| l["well_a"] == "T-005" || l["well_b"] == "T-005"),
+        "{v}"
+    );
+    let o = run(&["network", "links", "--db", &dbs]);
+    assert!(text(&o).contains("least confident first"), "{}", text(&o));
+    let o = run(&["network", "links", "--well", "NOPE", "--db", &dbs]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
     let o = run(&["show", "NOPE", "--db", &dbs]);
     assert_eq!(o.status.code(), Some(2));
     validate(&db);

@@ -11,6 +11,7 @@ use wellbim::db::{Database, LinkOptions};
     wellbim network path W-001 W-006 --db city.gpkg\n  \
     wellbim network trace W-002/c0 --db city.gpkg\n  \
     wellbim network runs --db city.gpkg\n  \
+    wellbim network links --below 0.5 --db city.gpkg\n  \
     wellbim network unlink W-001/c1:b --db city.gpkg\n  \
     wellbim network link W-001/c1:b W-002/c1:a --db city.gpkg\n  \
     wellbim network relink --max-angle 15 --db city.gpkg\n\n\
@@ -38,6 +39,19 @@ pub enum NetworkCmd {
     Neighbours { well: String },
     /// List all cable runs.
     Runs,
+    /// List the links, least confident first: the ones to confirm (`network link`) or reject
+    /// (`network unlink`).
+    Links {
+        /// Only links with a confidence below this.
+        #[arg(long)]
+        below: Option<f64>,
+        /// Only links of this well.
+        #[arg(long)]
+        well: Option<String>,
+        /// Also the links the user rejected.
+        #[arg(long)]
+        rejected: bool,
+    },
     /// Recompute the automatic links with other tolerances.
     Relink {
         /// Longest duct (m).
@@ -127,6 +141,35 @@ pub fn run(args: NetworkArgs, out: &Output) -> Result<()> {
                 let mut s = format!("{} run(s)\n", runs.len());
                 for r in &runs {
                     s.push_str(&format!("  {:<22} {}\n", r.id, r.wells.join(" → ")));
+                }
+                s
+            })
+        }
+        NetworkCmd::Links {
+            below,
+            well,
+            rejected,
+        } => {
+            if let Some(b) = below {
+                if !b.is_finite() {
+                    return Err(wellbim::Error::Invalid(format!("--below {b}: not a confidence")).into());
+                }
+            }
+            let links = db.links(below, well.as_deref(), rejected)?;
+            out.emit(&links, || {
+                let mut s = format!("{} link(s), least confident first\n", links.len());
+                for l in &links {
+                    s.push_str(&format!(
+                        "  {:.2}  {:<14} ↔ {:<14} {:>6.1} m  {:>4.1}°  {:>4.2} m  {}{}\n",
+                        l.confidence,
+                        l.port_a,
+                        l.port_b,
+                        l.distance,
+                        l.angle_deg,
+                        l.lateral_offset,
+                        l.origin,
+                        if l.state == "active" { "" } else { " (rejected)" }
+                    ));
                 }
                 s
             })

@@ -56,6 +56,27 @@ pub struct PathStep {
     pub distance: f64,
 }
 
+/// A stored link with what the matching measured, for review (`wellbim network links`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LinkRow {
+    pub id: String,
+    pub port_a: String,
+    pub port_b: String,
+    pub well_a: String,
+    pub well_b: String,
+    /// "active" or "rejected" (unlinked by the user; not proposed again).
+    pub state: String,
+    /// "auto" or "user".
+    pub origin: String,
+    pub confidence: f64,
+    /// Duct length in plan (m).
+    pub distance: f64,
+    /// The larger of the two ports' angles to the duct line (degrees).
+    pub angle_deg: f64,
+    /// Cross-section residual of the pair in its duct bank (m).
+    pub lateral_offset: f64,
+}
+
 /// A well linked to another one.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Neighbour {
@@ -260,6 +281,47 @@ impl Database {
     }
 
     /// The wells linked to `well`, with the links.
+    /// The links for review, least confident first: active ones, and the rejected ones too when
+    /// `rejected`; only those below `below` confidence when given, and only those at `well` when
+    /// given (an unknown well is an error).
+    pub fn links(&self, below: Option<f64>, well: Option<&str>, rejected: bool) -> Result<Vec<LinkRow>> {
+        if let Some(w) = well {
+            self.require_well(w)?;
+        }
+        let c = self.conn();
+        let e = sql_err(self.path());
+        let mut st = c
+            .prepare(
+                "SELECT link_id, port_a, port_b, well_a, well_b, state, origin, confidence, distance,
+                        angle_deg, lateral_offset
+                 FROM links
+                 WHERE (state = 'active' OR ?1)
+                   AND (?2 IS NULL OR confidence < ?2)
+                   AND (?3 IS NULL OR well_a = ?3 OR well_b = ?3)
+                 ORDER BY confidence, link_id",
+            )
+            .map_err(e)?;
+        let rows = st
+            .query_map(params![rejected, below, well], |r| {
+                Ok(LinkRow {
+                    id: r.get(0)?,
+                    port_a: r.get(1)?,
+                    port_b: r.get(2)?,
+                    well_a: r.get(3)?,
+                    well_b: r.get(4)?,
+                    state: r.get(5)?,
+                    origin: r.get(6)?,
+                    confidence: r.get(7)?,
+                    distance: r.get(8)?,
+                    angle_deg: r.get(9)?,
+                    lateral_offset: r.get(10)?,
+                })
+            })
+            .map_err(sql_err(self.path()))?;
+        rows.collect::<rusqlite::Result<Vec<_>>>()
+            .map_err(sql_err(self.path()))
+    }
+
     pub fn neighbours(&self, well: &str) -> Result<Vec<Neighbour>> {
         self.require_well(well)?;
         let g = self.well_graph()?;
