@@ -170,7 +170,10 @@ fn import_query_show_network() {
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     let at = v.as_array().unwrap();
     assert!(
-        !at.is_empty() && at.iter().all(|l| l["well_a"] == "T-005" || l["well_b"] == "T-005"),
+        !at.is_empty()
+            && at
+                .iter()
+                .all(|l| l["well_a"] == "T-005" || l["well_b"] == "T-005"),
         "{v}"
     );
     let o = run(&["network", "links", "--db", &dbs]);
