@@ -53,10 +53,19 @@ pub struct WellRecord {
 pub const PORT_MAX_WALL_DISTANCE: f64 = 0.25;
 /// A cable end farther from the outline (the scan did not see the cable's last stretch into its
 /// duct, e.g. deep in an arm) becomes a port where its straight continuation meets a wall, when that
-/// is at most this far (plan metres).
-pub const PORT_MAX_EXTRAPOLATION: f64 = 2.5;
+/// is at most [`PORT_EXTRAPOLATION`] or, farther, at most [`EXTRAPOLATION_PER_STRAIGHT`] times the
+/// straight stretch seen before the end, and never more than this (plan metres).
+pub const PORT_MAX_EXTRAPOLATION: f64 = 3.5;
+/// A continuation this long (plan metres) needs no more straight evidence than the chord.
+pub const PORT_EXTRAPOLATION: f64 = 2.5;
 /// Arc length of the centreline's last stretch whose chord gives the continuation's direction.
 const EXTRAPOLATION_CHORD: f64 = 0.6;
+/// A continuation longer than [`PORT_EXTRAPOLATION`] is at most this many times as long as the
+/// straight stretch seen before the end (the centreline within [`STRAIGHT_TOLERANCE`] of the end's
+/// chord line): a short straight piece says little about where the cable goes farther on.
+const EXTRAPOLATION_PER_STRAIGHT: f64 = 3.0;
+/// Off-line distance (m) that ends the straight stretch before a cable end.
+const STRAIGHT_TOLERANCE: f64 = 0.05;
 
 /// First crossing of the ray p + t·d (t > 0, plan, d unit) with the closed polygon: t.
 fn ray_to_boundary(poly: &[[f64; 2]], p: [f64; 2], d: [f64; 2]) -> Option<f64> {
@@ -109,6 +118,32 @@ fn end_chord(centerline: &[[f64; 3]], end: usize, dir: [f64; 3]) -> Option<[f64;
     (c[0] * dir[0] + c[1] * dir[1] + c[2] * dir[2] >= 20f64.to_radians().cos() * norm3(dir)).then_some(c)
 }
 
+/// Length of the straight stretch before a cable end: how far back along the chord line `c` (unit,
+/// pointing out of the end) the centreline stays within [`STRAIGHT_TOLERANCE`] of that line.
+fn straight_before_end(centerline: &[[f64; 3]], end: usize, c: [f64; 3]) -> f64 {
+    let pts: Vec<[f64; 3]> = if end == 0 {
+        centerline.to_vec()
+    } else {
+        centerline.iter().rev().copied().collect()
+    };
+    let Some(&p0) = pts.first() else {
+        return 0.0;
+    };
+    let mut back = 0.0;
+    for q in &pts[1..] {
+        let v = [q[0] - p0[0], q[1] - p0[1], q[2] - p0[2]];
+        let along = v[0] * c[0] + v[1] * c[1] + v[2] * c[2];
+        let off = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2] - along * along)
+            .max(0.0)
+            .sqrt();
+        if off > STRAIGHT_TOLERANCE {
+            break;
+        }
+        back = f64::max(back, -along);
+    }
+    back
+}
+
 fn norm3(v: [f64; 3]) -> f64 {
     (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()
 }
@@ -142,7 +177,9 @@ fn port_position(
                 return None; // mostly vertical: not heading for a wall
             }
             let t = ray_to_boundary(contour, [p[0], p[1]], [d[0] / h, d[1] / h])?;
-            (t <= PORT_MAX_EXTRAPOLATION).then(|| {
+            let reach = (EXTRAPOLATION_PER_STRAIGHT * straight_before_end(centerline, end, d))
+                .clamp(PORT_EXTRAPOLATION, PORT_MAX_EXTRAPOLATION);
+            (t <= reach).then(|| {
                 let slope = (d[2] / h).clamp(-0.15, 0.15);
                 (
                     [p[0] + d[0] / h * t, p[1] + d[1] / h * t, p[2] + slope * t],
@@ -449,4 +486,58 @@ pub fn georeference(input: &WellInput) -> Result<WellRecord> {
         port_ends,
         ports,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::pipeline::types::CableEnd;
+
+    /// One arm of a well, 1.4 m wide, its end walls at y = ±4 (CCW).
+    const ARM: [[f64; 2]; 4] = [[-0.7, -4.0], [0.7, -4.0], [0.7, 4.0], [-0.7, 4.0]];
+
+    /// A centreline along +y at x = 0.2 from y0 to y1, after `lead` m coming in along +x.
+    fn cable(lead: f64, y0: f64, y1: f64) -> Vec<[f64; 3]> {
+        let mut c: Vec<[f64; 3]> = (0..=(lead / 0.05).round() as usize)
+            .map(|i| [0.2 - lead + i as f64 * 0.05, y0, -0.5])
+            .collect();
+        let n = ((y1 - y0) / 0.05).round() as usize;
+        c.extend((1..=n).map(|i| [0.2, y0 + i as f64 * 0.05, -0.5]));
+        c
+    }
+
+    fn b_end(c: &[[f64; 3]]) -> CableEnd {
+        CableEnd {
+            point: *c.last().unwrap(),
+            wall: None,
+            direction: [0.0, 1.0, 0.0],
+            unseen: 0.0,
+        }
+    }
+
+    #[test]
+    fn a_long_straight_cable_is_continued_to_its_far_wall() {
+        // 3 m short of the wall after 3 m of straight cable: continued, the 3 m unseen
+        let c = cable(0.0, -2.0, 1.0);
+        let (p, unseen) = port_position(&ARM, &c, 1, &b_end(&c)).unwrap();
+        assert!((p[0] - 0.2).abs() < 1e-9 && (p[1] - 4.0).abs() < 1e-9 && (p[2] + 0.5).abs() < 1e-9);
+        assert!((unseen - 3.0).abs() < 1e-9, "{unseen}");
+        // beyond the longest continuation: no port
+        let c = cable(0.0, -3.9, 0.4);
+        assert!(port_position(&ARM, &c, 1, &b_end(&c)).is_none());
+    }
+
+    #[test]
+    fn a_short_straight_piece_after_a_bend_is_continued_only_the_usual_reach() {
+        // 0.7 m straight after a bend: 2.4 m to the wall is within the usual reach ...
+        let c = cable(0.8, 0.9, 1.6);
+        let (p, unseen) = port_position(&ARM, &c, 1, &b_end(&c)).unwrap();
+        assert!((p[1] - 4.0).abs() < 1e-9 && (unseen - 2.4).abs() < 1e-9);
+        // ... 3 m is not (it would need 1 m of straight cable seen)
+        let c = cable(0.8, 0.3, 1.0);
+        assert!(port_position(&ARM, &c, 1, &b_end(&c)).is_none());
+        // the same 3 m after 1.2 m of straight cable is
+        let c = cable(0.8, -0.2, 1.0);
+        assert!(port_position(&ARM, &c, 1, &b_end(&c)).is_some());
+    }
 }

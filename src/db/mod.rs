@@ -14,7 +14,7 @@ pub mod topology;
 
 pub use build::{
     boundary_distance, centroid, georeference, point_in_polygon, polygon_distance, Georef, WellInput,
-    WellRecord, PORT_MAX_WALL_DISTANCE,
+    WellRecord, PORT_MAX_EXTRAPOLATION, PORT_MAX_WALL_DISTANCE,
 };
 pub use network::{LinkRow, Neighbour, PathStep, Trace};
 pub use topology::{chain_runs, find_links, link_id, FoundLink, LinkOptions};
