@@ -489,6 +489,8 @@ fn sample_network_real_pipeline() {
         let mut rename: BTreeMap<String, String> = BTreeMap::new();
         let mut ends_found = 0;
         let mut ends_true = 0;
+        // well id -> (reconstructed cables, truth), for explaining a missing port
+        let mut seen: BTreeMap<String, (Vec<Cable>, _)> = BTreeMap::new();
         for w in &net.wells {
             let src = Source {
                 path: format!("{}.ply", w.id),
@@ -508,13 +510,14 @@ fn sample_network_real_pipeline() {
             let m = match_ports(&w.id, &rec.cables, t);
             ends_found += m.len();
             rename.extend(m);
+            seen.insert(w.id.clone(), (rec.cables.clone(), t.clone()));
             db.import(&input(&w.id, rec, w)).unwrap();
         }
         let a = db.load_assets(&Selection::default()).unwrap();
         let (links, runs) = expected(&net, &BTreeSet::new());
         let o = compare(&a, &links, &runs, &|p| rename.get(p).cloned());
         println!(
-            "real pipeline seed {seed}, {points} points: cable ends on a true cable within 2.6 m of its wall end {ends_found} of {ends_true}; {} true links, {} found ({} true, {} false), runs {}",
+            "real pipeline seed {seed}, {points} points: cable ends on a true cable near its wall end {ends_found} of {ends_true}; {} true links, {} found ({} true, {} false), runs {}",
             o.truth,
             o.found,
             o.found - o.false_links.len(),
@@ -541,11 +544,11 @@ fn sample_network_real_pipeline() {
         }
         for (x, y) in &o.missed {
             let (Some(px), Some(py)) = (by_true.get(x), by_true.get(y)) else {
-                println!(
-                    "  missed {x} - {y}: port missing ({} / {})",
-                    by_true.get(x).map_or(0, |v| v.len()),
-                    by_true.get(y).map_or(0, |v| v.len())
-                );
+                let why = |t: &String| match by_true.get(t) {
+                    Some(v) => format!("{} port(s)", v.len()),
+                    None => explain_missing_port(t, &rename, &seen),
+                };
+                println!("  missed {x} - {y}: port missing ({} / {})", why(x), why(y));
                 continue;
             };
             for p in px {
@@ -573,6 +576,70 @@ fn sample_network_real_pipeline() {
             }
         }
     }
+}
+
+/// Why the true port `t` (`WELL/CABLE:a|b`) has no pipeline port: a cable end matched it but
+/// gave no port (off the wall, not heading for one), or no end matched: then how far the nearest
+/// reconstructed end lies from the true wall end, and how much of the true cable any
+/// reconstructed centreline covers (within 5 cm).
+fn explain_missing_port(
+    t: &str,
+    rename: &BTreeMap<String, String>,
+    seen: &BTreeMap<String, (Vec<Cable>, Truth)>,
+) -> String {
+    if let Some((p, _)) = rename.iter().find(|(_, v)| v.as_str() == t) {
+        return format!("end {p} matched, no port");
+    }
+    let (well, rest) = t.split_once('/').unwrap();
+    let (cable, end) = rest.split_once(':').unwrap();
+    let Some((cables, truth)) = seen.get(well) else {
+        return "well not seen".into();
+    };
+    let Some(tc) = truth.cables.iter().find(|c| c.id == cable) else {
+        return "cable not in truth".into();
+    };
+    let cl = &tc.centerline;
+    let wall_end = if end == "a" { cl[0] } else { cl[cl.len() - 1] };
+    let d3 = |a: [f64; 3], b: [f64; 3]| {
+        ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+    };
+    let nearest_end = cables
+        .iter()
+        .flat_map(|c| c.ends.iter().map(move |e| (c.id.clone(), e.point)))
+        .map(|(id, p)| {
+            (
+                id,
+                d3(p, wall_end),
+                cl.iter().map(|q| d3(*q, p)).fold(f64::INFINITY, f64::min),
+            )
+        })
+        .min_by(|a, b| a.1.total_cmp(&b.1));
+    let near = |q: [f64; 3]| {
+        cables
+            .iter()
+            .flat_map(|c| c.centerline.windows(2))
+            .any(|s| seg3(s[0], s[1], q) < 0.05)
+    };
+    let covered = cl.iter().filter(|q| near(**q)).count() as f64 / cl.len().max(1) as f64;
+    match nearest_end {
+        Some((id, dw, dc)) => format!(
+            "no end: nearest {id} {dw:.2} m from the wall end, {dc:.3} m off the cable; {:.0} % covered",
+            covered * 100.0
+        ),
+        None => "no cables".into(),
+    }
+}
+
+fn seg3(a: [f64; 3], b: [f64; 3], q: [f64; 3]) -> f64 {
+    let d = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
+    let l2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+    let t = if l2 > 0.0 {
+        (((q[0] - a[0]) * d[0] + (q[1] - a[1]) * d[1] + (q[2] - a[2]) * d[2]) / l2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    ((a[0] + t * d[0] - q[0]).powi(2) + (a[1] + t * d[1] - q[1]).powi(2) + (a[2] + t * d[2] - q[2]).powi(2))
+        .sqrt()
 }
 
 /// Importing one well at a time relinks only around the new well; the result equals a full relink

@@ -3,22 +3,24 @@
 //!
 //! The pipeline names its cables C1, C2, … per well, the truth c0, c1, …; a pipeline cable end is
 //! identified with the end of the true cable it lies on: the end point within
-//! [`END_ON_CABLE`] of that cable's centreline, and within [`END_NEAR_WALL_END`] of its nearer
-//! wall end (a cable the stage cut short of its wall still marks its duct's place in the
-//! cross-section, and its port is continued to the wall). Ports of pipeline ends that match no true
+//! [`END_ON_CABLE`] of that cable's centreline, and within [`END_NEAR_WALL_END`] of the true wall
+//! end it heads for (the one its end direction points to along the true cable; a cable the stage
+//! cut short of its wall still marks its duct's place in the cross-section, and its port is
+//! continued to the wall). Ports of pipeline ends that match no true
 //! end are named `?ID`, so every link through them counts as false.
 
 use crate::db::assets::AssetSet;
 use crate::pipeline::types::Cable;
 use crate::sample::network::NetworkTruth;
-use crate::sample::truth::Truth;
+use crate::sample::truth::{Truth, TruthCable};
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, BTreeSet};
 
 /// Largest distance (m) of a pipeline cable end from the true centreline it is identified with.
 pub const END_ON_CABLE: f64 = 0.05;
-/// Largest distance (m) of a pipeline cable end from the true cable's nearer wall end.
-pub const END_NEAR_WALL_END: f64 = 2.6;
+/// Largest distance (m) of a pipeline cable end from the true cable's nearer wall end: as far as a
+/// port is continued to its wall ([`crate::db::PORT_MAX_EXTRAPOLATION`]), and a little.
+pub const END_NEAR_WALL_END: f64 = crate::db::PORT_MAX_EXTRAPOLATION + 0.1;
 
 /// The port id the database gives end `end` (0 or 1) of cable `cable` of well `well`.
 pub fn port_id(well: &str, cable: &str, end: usize) -> String {
@@ -28,6 +30,10 @@ pub fn port_id(well: &str, cable: &str, end: usize) -> String {
 /// Pipeline port id → true port id, for the cables reconstructed in well `well` (scan frame, as
 /// `truth`).
 pub fn match_ports(well: &str, cables: &[Cable], truth: &Truth) -> BTreeMap<String, String> {
+    match_cable_ends(well, cables, &truth.cables)
+}
+
+fn match_cable_ends(well: &str, cables: &[Cable], truth: &[TruthCable]) -> BTreeMap<String, String> {
     let mut out = BTreeMap::new();
     for c in cables {
         for (k, e) in c.ends.iter().enumerate() {
@@ -36,7 +42,6 @@ pub fn match_ports(well: &str, cables: &[Cable], truth: &Truth) -> BTreeMap<Stri
                     .sqrt()
             };
             let nearest = truth
-                .cables
                 .iter()
                 .filter(|tc| !tc.centerline.is_empty())
                 .map(|tc| {
@@ -52,7 +57,18 @@ pub fn match_ports(well: &str, cables: &[Cable], truth: &Truth) -> BTreeMap<Stri
                 .min_by(|a, b| a.0.total_cmp(&b.0));
             if let Some((d, i, tc)) = nearest {
                 let n = tc.centerline.len();
-                let te = usize::from(i >= n / 2);
+                // the true end the pipeline end heads for: along the true cable's direction at
+                // the nearest point (index order a → b) or against it
+                let (prev, next) = (
+                    tc.centerline[i.saturating_sub(1)],
+                    tc.centerline[(i + 1).min(n - 1)],
+                );
+                let forward: f64 = (0..3).map(|k| (next[k] - prev[k]) * e.direction[k]).sum();
+                let te = if n < 2 || forward == 0.0 {
+                    usize::from(i >= n / 2)
+                } else {
+                    usize::from(forward > 0.0)
+                };
                 let wall_end = tc.centerline[if te == 0 { 0 } else { n - 1 }];
                 if d < END_ON_CABLE && d3(wall_end) < END_NEAR_WALL_END {
                     out.insert(port_id(well, &c.id, k), port_id(well, &tc.id, te));
@@ -177,6 +193,40 @@ pub fn score_network(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_cable_end_is_named_after_the_true_end_it_heads_for() {
+        use crate::pipeline::types::{Cable, CableEnd};
+        // a true cable from y = -1.5 to 4, sparse at its a end: the index half lies at y ≈ 1.7
+        let mut cl: Vec<[f64; 3]> = [-1.5, -1.0].iter().map(|&y| [0.2, y, -0.5]).collect();
+        cl.extend((0..=450).map(|i| [0.2, -0.5 + i as f64 * 0.01, -0.5]));
+        let tc = TruthCable {
+            id: "c0".into(),
+            radius: 0.03,
+            centerline: cl,
+            gaps: vec![],
+            arms: [0, 1],
+            support: "floor".into(),
+            touching: vec![],
+        };
+        let end = |y: f64, dy: f64| CableEnd {
+            point: [0.2, y, -0.5],
+            wall: None,
+            direction: [0.0, dy, 0.0],
+            unseen: 0.0,
+        };
+        // seen from y = 1.9 to 3.5: the end at 1.9 heads for the a end (3.4 m on), the other for b
+        let c = Cable {
+            id: "C1".into(),
+            radius: 0.03,
+            length: 1.6,
+            centerline: vec![[0.2, 1.9, -0.5], [0.2, 3.5, -0.5]],
+            ends: vec![end(1.9, -1.0), end(3.5, 1.0)],
+        };
+        let m = match_cable_ends("W", &[c], &[tc]);
+        assert_eq!(m.get("W/C1:a").map(String::as_str), Some("W/c0:a"), "{m:?}");
+        assert_eq!(m.get("W/C1:b").map(String::as_str), Some("W/c0:b"), "{m:?}");
+    }
 
     #[test]
     fn pieces_of_a_run_in_either_direction() {
