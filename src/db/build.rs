@@ -88,14 +88,19 @@ fn ray_to_boundary(poly: &[[f64; 2]], p: [f64; 2], d: [f64; 2]) -> Option<f64> {
     best
 }
 
-/// The continuation of a cable end into its wall: the direction of the chord over the centreline's
-/// last [`EXTRAPOLATION_CHORD`] metres (less noisy than a local tangent), oriented like `dir`.
-fn end_chord(centerline: &[[f64; 3]], end: usize, dir: [f64; 3]) -> Option<[f64; 3]> {
-    let pts: Vec<[f64; 3]> = if end == 0 {
+/// The centreline's points starting at its end `end` (0: first, else last).
+fn from_end(centerline: &[[f64; 3]], end: usize) -> Vec<[f64; 3]> {
+    if end == 0 {
         centerline.to_vec()
     } else {
         centerline.iter().rev().copied().collect()
-    };
+    }
+}
+
+/// The continuation of a cable end into its wall: the direction of the chord over the centreline's
+/// last [`EXTRAPOLATION_CHORD`] metres (less noisy than a local tangent), oriented like `dir`.
+fn end_chord(centerline: &[[f64; 3]], end: usize, dir: [f64; 3]) -> Option<[f64; 3]> {
+    let pts = from_end(centerline, end);
     let p0 = *pts.first()?;
     let mut acc = 0.0;
     let mut far = None;
@@ -121,11 +126,7 @@ fn end_chord(centerline: &[[f64; 3]], end: usize, dir: [f64; 3]) -> Option<[f64;
 /// Length of the straight stretch before a cable end: how far back along the chord line `c` (unit,
 /// pointing out of the end) the centreline stays within [`STRAIGHT_TOLERANCE`] of that line.
 fn straight_before_end(centerline: &[[f64; 3]], end: usize, c: [f64; 3]) -> f64 {
-    let pts: Vec<[f64; 3]> = if end == 0 {
-        centerline.to_vec()
-    } else {
-        centerline.iter().rev().copied().collect()
-    };
+    let pts = from_end(centerline, end);
     let Some(&p0) = pts.first() else {
         return 0.0;
     };
