@@ -147,20 +147,60 @@ fn check_polygon(v: &[[f64; 2]], seed: u64, yaw: f64) {
     assert!(iou > 0.9, "IoU {iou}");
 }
 
-/// Found by `convex_polygons`: the alpha outline pinched at a vertex and came out not simple.
-/// Now simple (pinch fallback); the IoU is still below 0.9 — the known bug above.
-#[test]
-#[ignore = "known bug: pinched alpha outline on some convex polygons (IoU < 0.9)"]
-fn convex_polygon_regression_pinch() {
-    let (n, a, b, seed) = (6usize, 1.0, 1.2416741018996622, 479u64);
-    let v: Vec<[f64; 2]> = (0..n)
+/// The random convex polygon of `convex_polygons` with `n` corners on an ellipse.
+fn ellipse_polygon(n: usize, a: f64, b: f64, seed: u64) -> Vec<[f64; 2]> {
+    (0..n)
         .map(|i| {
             let t =
                 i as f64 * std::f64::consts::TAU / n as f64 + 0.3 * ((seed + i as u64) % 3) as f64 / n as f64;
             [a * t.cos(), b * t.sin()]
         })
-        .collect();
-    check_polygon(&v, seed, 0.0);
+        .collect()
+}
+
+/// Found by `convex_polygons`: a cable's shadow crosses the floor to a wall whose wall points stop
+/// 25 cm short, and a few stray wall points outside leave no Delaunay edge across that gap: the
+/// outline ran in along the shadow (IoU 0.87, 231 vertices). The gap is bridged from its two
+/// wall ends now (docs/algorithms/contour.md §1).
+#[test]
+fn convex_polygon_regression_pinch() {
+    check_polygon(&ellipse_polygon(6, 1.0, 1.2416741018996622, 479), 479, 0.0);
+}
+
+/// The same with the gap running over a corner (IoU 0.87): closed at the corner where the two
+/// walls' lines meet.
+#[test]
+fn convex_polygon_regression_gap_over_a_corner() {
+    check_polygon(&ellipse_polygon(6, 1.0, 1.2416741018996622, 959), 959, 0.0);
+    // the wall beyond the corner starts right at it, the floor shadowed there (IoU 0.85)
+    check_polygon(
+        &ellipse_polygon(7, 1.2570771156654044, 1.0055799003924817, 191),
+        191,
+        0.0,
+    );
+}
+
+/// Known limit: a sharp corner hidden by a wall gap on both walls and a floor shadow at once (IoU
+/// 0.88). Both walls stop 8–17 cm short of the corner and the floor does not reach it, which is
+/// what a rounded corner that no station saw looks like too; it keeps the floor's outline.
+#[test]
+#[ignore = "known limit: a corner hidden by wall gaps and a floor shadow at once (IoU 0.88)"]
+fn convex_polygon_corner_hidden_by_gaps_and_a_shadow() {
+    check_polygon(&ellipse_polygon(7, 1.0320688645187759, 0.8, 959), 959, 0.0);
+}
+
+/// An L shape whose short arm's wall stops 10 cm past the reflex corner, then a 22 cm gap (IoU
+/// 0.85): the short run after the corner is a wall end too.
+#[test]
+fn l_shape_regression_gap_after_a_reflex_corner() {
+    let (w, h, aw, ah) = (
+        2.437941263013452,
+        2.7953446308292906,
+        1.2168375509342548,
+        1.0677410088501564,
+    );
+    let v = [[0.0, 0.0], [w, 0.0], [w, ah], [aw, ah], [aw, h], [0.0, h]];
+    check_polygon(&v, 959, 25.682432471288173);
 }
 
 proptest! {
@@ -172,25 +212,21 @@ proptest! {
         ..ProptestConfig::default()
     })]
 
-    /// Random convex polygons (5–8 corners on an ellipse).
-    /// Known failure (see the issue note): on some of them the alpha outline pinches and the contour
-    /// keeps only part of the polygon (IoU 0.69–0.87); the output is simple since the pinch fallback.
+    /// Random convex polygons (5–8 corners on an ellipse), with the synthetic plan's wall gaps,
+    /// shadows, a pillar and strays. Known limit (docs/algorithms/contour.md): a sharp corner
+    /// hidden by a wall gap where a wall's run before it is short or a floor shadow covers it is
+    /// still lost (IoU 0.83 with this seed: n = 7, seed 193); the cases of the regression tests
+    /// above are fixed.
     #[test]
-    #[ignore = "known bug: pinched alpha outline on some convex polygons (IoU < 0.9)"]
+    #[ignore = "known limit: a corner hidden by a wall gap with a short run or a shadow at it (IoU < 0.9)"]
     fn convex_polygons(n in 5usize..9, a in 1.0f64..2.0, b in 0.8f64..1.5, seed in 0u64..1000, yaw in 0.0f64..360.0) {
-        let v: Vec<[f64; 2]> = (0..n)
-            .map(|i| {
-                let t = i as f64 * std::f64::consts::TAU / n as f64 + 0.3 * ((seed + i as u64) % 3) as f64 / n as f64;
-                [a * t.cos(), b * t.sin()]
-            })
-            .collect();
-        check_polygon(&v, seed, yaw);
+        check_polygon(&ellipse_polygon(n, a, b, seed), seed, yaw);
     }
 
-    /// Random L shapes.
-    /// Known failure (see the issue note): with this seed one case gives IoU 0.8998.
+    /// Random L shapes. Known limit: the same hidden corner at the reflex corner (IoU 0.80 with
+    /// this seed: seed 989).
     #[test]
-    #[ignore = "known bug: the contour loses part of some L shapes (IoU < 0.9)"]
+    #[ignore = "known limit: a corner hidden by a wall gap with a short run (IoU < 0.9)"]
     fn l_shapes(w in 2.0f64..3.5, h in 2.0f64..3.5, aw in 0.8f64..1.3, ah in 0.8f64..1.3, seed in 0u64..1000, yaw in 0.0f64..360.0) {
         let v = [[0.0, 0.0], [w, 0.0], [w, ah], [aw, ah], [aw, h], [0.0, h]];
         check_polygon(&v, seed, yaw);

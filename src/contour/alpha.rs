@@ -9,13 +9,16 @@
 use super::grid::Prepared;
 use super::{ContourOptions, STAGE};
 use crate::error::{Error, Result};
-use spade::{DelaunayTriangulation, HasPosition, Point2, Triangulation};
+use rayon::prelude::*;
+use spade::{ConstrainedDelaunayTriangulation, HasPosition, Point2, Triangulation};
 
 /// A triangulation vertex: a grid centroid and whether wall points made it.
 #[derive(Debug, Clone, Copy)]
 struct Vertex {
     p: Point2<f64>,
     wall: bool,
+    /// Index in the input points.
+    id: u32,
 }
 
 impl HasPosition for Vertex {
@@ -67,24 +70,272 @@ fn circumradius(a: [f64; 2], b: [f64; 2], c: [f64; 2]) -> f64 {
     }
 }
 
+/// Gaps in the walls' footprint (a cable's shadow on the wall, a duct opening, a stretch no
+/// station saw) that the outline should cross as a wall, not enter: solid links for the
+/// triangulation, found from the wall points themselves rather than from Delaunay edges (floor
+/// points in the gap or strays outside it often leave no edge between its two ends).
+///
+/// An *end* is a wall point where a straight run of wall points stops: its neighbours near the
+/// run's line reach back at least `wall_link` without a gap of half of it, and nothing of that
+/// line lies ahead within `2 wall_link`. Two ends more than `wall_link` and at most `wall_gap`
+/// apart are joined
+/// * straight when their runs face each other on one line (within 8°; the far end off the near
+///   run's line by at most 1.5 cm + 5 % of the gap, and `wall_link / 2`);
+/// * through the corner where their lines meet when the runs turn by 30°–150°, each reaching it
+///   within `wall_gap`, both ends choosing each other (the nearest corner), and the corner sharp:
+///   one run ends within `wall_link` of it, or the floor reaches within `wall_link` of it (a
+///   rounded corner that no station saw keeps its floor outline).
+///
+/// Returns the corner points added (indices `points.len()..`) and the joined pairs.
+type HiddenCorner = (f64, usize, [f64; 2], f64);
+
+/// See [`wall_bridges`]: the side clearance (m) of a gap on the outline.
+const BRIDGE_CLEARANCE: f64 = 0.25;
+
+fn wall_bridges(
+    points: &[[f64; 2]],
+    is_wall: &[bool],
+    wall_link: f64,
+    wall_gap: f64,
+) -> (Vec<[f64; 2]>, Vec<[usize; 2]>) {
+    let walls: Vec<usize> = (0..points.len())
+        .filter(|&i| is_wall.get(i).copied().unwrap_or(false))
+        .collect();
+    if walls.len() < 8 || wall_gap.is_nan() || wall_link.is_nan() || wall_gap <= wall_link || wall_link <= 0.0
+    {
+        return (Vec::new(), Vec::new());
+    }
+    let w3: Vec<[f64; 3]> = walls.iter().map(|&i| [points[i][0], points[i][1], 0.0]).collect();
+    let index = crate::cloud::SpatialIndex::new(&w3);
+    let reach = (2.0 * wall_link).max(0.2);
+    let back = wall_link.max(0.1);
+    // per wall point: (free direction, run direction) when it ends a straight, continuous run
+    let axis = |q: &[f64; 3], nb: &[usize]| {
+        let (mut sx, mut sy) = (0.0, 0.0);
+        for &j in nb {
+            sx += w3[j][0] - q[0];
+            sy += w3[j][1] - q[1];
+        }
+        let (mx, my) = (sx / nb.len() as f64, sy / nb.len() as f64);
+        let (mut sxx, mut sxy, mut syy) = (0.0, 0.0, 0.0);
+        for &j in nb {
+            let (dx, dy) = (w3[j][0] - q[0] - mx, w3[j][1] - q[1] - my);
+            sxx += dx * dx;
+            sxy += dx * dy;
+            syy += dy * dy;
+        }
+        let th = 0.5 * (2.0 * sxy).atan2(sxx - syy);
+        [th.cos(), th.sin()]
+    };
+    let band = 0.35 * wall_link;
+    // per wall point: the free direction when it ends a straight, continuous run
+    let ends: Vec<Option<([f64; 2], bool)>> = w3
+        .par_iter()
+        .map(|q| {
+            let local = index.within(q, wall_link);
+            if local.len() < 3 {
+                return None;
+            }
+            let d0 = axis(q, &local);
+            // the run: the wall points near the line through q (a wall around a corner, clutter
+            // beside the wall are not part of it)
+            let nb = index.within(q, reach);
+            let off = |j: usize, d: [f64; 2]| ((w3[j][1] - q[1]) * d[0] - (w3[j][0] - q[0]) * d[1]).abs();
+            let run: Vec<usize> = nb.iter().copied().filter(|&j| off(j, d0) <= band).collect();
+            if run.len() < 4 {
+                return None;
+            }
+            let d = axis(q, &run);
+            let at = |j: usize| (w3[j][0] - q[0]) * d[0] + (w3[j][1] - q[1]) * d[1];
+            let mut along: Vec<f64> = run
+                .iter()
+                .filter(|&&j| off(j, d) <= band)
+                .map(|&j| at(j))
+                .collect();
+            along.sort_by(f64::total_cmp);
+            let tip = 0.3 * wall_link;
+            // nothing of the wall's line ahead; behind, a continuous run reaching back most of the way
+            let ahead = |sign: f64| nb.iter().any(|&j| sign * at(j) > tip && off(j, d) <= 1.5 * band);
+            let continuous = |xs: &[f64]| xs.windows(2).all(|w| w[1] - w[0] <= 0.5 * wall_link);
+            let (lo, hi) = (along[0], along[along.len() - 1]);
+            // a straight wall: the run's nearer and farther halves have one direction; on an arc
+            // (the visible part of a rounded corner) they differ. A run shorter than the window
+            // cannot tell: no hidden corner from it
+            let straight = |sign: f64| {
+                let half = 0.5 * reach;
+                let pick = |near: bool| -> Vec<usize> {
+                    run.iter()
+                        .copied()
+                        .filter(|&j| off(j, d) <= band && (-sign * at(j) <= half) == near)
+                        .collect()
+                };
+                let (n, f) = (pick(true), pick(false));
+                if n.len() < 3 {
+                    return false;
+                }
+                if f.len() < 3 {
+                    return false;
+                }
+                let (an, af) = (axis(q, &n), axis(q, &f));
+                (an[0] * af[0] + an[1] * af[1]).abs() >= 5f64.to_radians().cos()
+            };
+            if !ahead(1.0) && lo <= -back && continuous(&along) {
+                Some((d, straight(1.0)))
+            } else if !ahead(-1.0) && hi >= back && continuous(&along) {
+                Some(([-d[0], -d[1]], straight(-1.0)))
+            } else {
+                None
+            }
+        })
+        .collect();
+    // A gap on the outline has no other wall beside it: wall points within BRIDGE_CLEARANCE of
+    // its middle part, off its line, mean it lies inside (between cables or brackets along a
+    // wall, in front of the wall itself).
+    let clear = |p: [f64; 2], q: [f64; 2]| {
+        let (dx, dy) = (q[0] - p[0], q[1] - p[1]);
+        let l = dx.hypot(dy);
+        if l <= 0.0 {
+            return true;
+        }
+        let e = [dx / l, dy / l];
+        let m = [0.5 * (p[0] + q[0]), 0.5 * (p[1] + q[1]), 0.0];
+        !index.within(&m, 0.5 * l + BRIDGE_CLEARANCE).into_iter().any(|j| {
+            let (vx, vy) = (w3[j][0] - p[0], w3[j][1] - p[1]);
+            let t = vx * e[0] + vy * e[1];
+            let off = (vy * e[0] - vx * e[1]).abs();
+            t > 0.2 * l && t < 0.8 * l && off > 0.5 * wall_link && off <= BRIDGE_CLEARANCE
+        })
+    };
+    let cos15 = 15f64.to_radians().cos();
+    let mut out: Vec<[usize; 2]> = Vec::new();
+    // per end: its nearest hidden corner (reach sum, other end, corner, the shorter reach)
+    let mut corner_of: Vec<Option<HiddenCorner>> = vec![None; walls.len()];
+    for (a, ua) in ends.iter().enumerate() {
+        let Some((ua, run_a)) = *ua else { continue };
+        let mut best: Option<(f64, usize)> = None;
+        for b in index.within(&w3[a], wall_gap) {
+            let Some((ub, run_b)) = ends[b] else { continue };
+            let (dx, dy) = (w3[b][0] - w3[a][0], w3[b][1] - w3[a][1]);
+            let l = dx.hypot(dy);
+            if l <= wall_link {
+                continue;
+            }
+            let facing = -(ua[0] * ub[0] + ua[1] * ub[1]);
+            if facing < cos15 {
+                // both walls straight up to their ends (not the visible part of an arc)
+                if !(run_a && run_b) {
+                    continue;
+                }
+                // Two runs at an angle: a corner hidden between their ends when both reach it
+                // straight on (each at most `wall_gap`), turning by 30°–150°.
+                let cross = ua[0] * ub[1] - ua[1] * ub[0];
+                if facing.abs() > 30f64.to_radians().cos() || cross.abs() < 30f64.to_radians().sin() {
+                    continue;
+                }
+                // a + s ua = b + t ub
+                let sa = (dx * ub[1] - dy * ub[0]) / cross;
+                let tb = (dx * ua[1] - dy * ua[0]) / cross;
+                let tip = 0.3 * wall_link;
+                if sa < -tip || tb < -tip || sa > wall_gap || tb > wall_gap {
+                    continue;
+                }
+                let p = [w3[a][0] + sa * ua[0], w3[a][1] + sa * ua[1]];
+                if corner_of[a].is_none_or(|c| sa + tb < c.0) {
+                    corner_of[a] = Some((sa + tb, b, p, sa.min(tb)));
+                }
+                continue;
+            }
+            // the two runs face each other on one line
+            let off = (dy * ua[0] - dx * ua[1]).abs();
+            if facing < 8f64.to_radians().cos()
+                || off > (0.5 * wall_link).min(0.015 + 0.05 * l)
+                || dx * ua[0] + dy * ua[1] <= 0.0
+            {
+                continue;
+            }
+            if best.is_none_or(|(bl, _)| l < bl) {
+                best = Some((l, b));
+            }
+        }
+        if let Some((_, b)) = best {
+            let pair = [walls[a.min(b)], walls[a.max(b)]];
+            if !out.contains(&pair) && clear([w3[a][0], w3[a][1]], [w3[b][0], w3[b][1]]) {
+                out.push(pair);
+            }
+        }
+    }
+    // A hidden corner is kept when both ends chose each other and it is sharp, not a rounded one
+    // no station saw: one run reaches it (its end is on the other run's line), or the floor does.
+    let floor: Vec<[f64; 3]> = (0..points.len())
+        .filter(|&i| !is_wall.get(i).copied().unwrap_or(false))
+        .map(|i| [points[i][0], points[i][1], 0.0])
+        .collect();
+    let floor_index = crate::cloud::SpatialIndex::new(&floor);
+    let mut extra: Vec<[f64; 2]> = Vec::new();
+    for a in 0..walls.len() {
+        let Some((_, b, p, reach_min)) = corner_of[a] else {
+            continue;
+        };
+        if a > b || corner_of[b].is_none_or(|c| c.1 != a) {
+            continue;
+        }
+        if reach_min > wall_link
+            && floor_index
+                .nearest_one(&[p[0], p[1], 0.0])
+                .is_none_or(|(_, d)| d > wall_link)
+        {
+            continue;
+        }
+        let k = points.len() + extra.len();
+        extra.push(p);
+        out.push([walls[a], k]);
+        out.push([k, walls[b]]);
+    }
+    (extra, out)
+}
+
 impl Mesh {
     /// Triangulates `points`; edges between two `is_wall` points no longer than `wall_link` are
     /// solid: the alpha disc never passes them (the walls' footprint is the outline).
     ///
     /// Longer edges between wall points, up to `wall_gap`, are solid too when they run along the
     /// wall at both ends (within 25° of the wall direction there): they bridge gaps in the walls'
-    /// footprint, while links across a corner or an arm (at an angle to the walls) stay open.
+    /// footprint, while links across a corner or an arm (at an angle to the walls) stay open. And
+    /// the gaps of [`wall_bridges`] are constrained edges of the triangulation (a constrained
+    /// Delaunay triangulation), solid whatever points lie around them.
     pub fn new(points: &[[f64; 2]], is_wall: &[bool], wall_link: f64, wall_gap: f64) -> Result<Mesh> {
+        let (extra, bridges) = wall_bridges(points, is_wall, wall_link, wall_gap);
+        let n_in = points.len();
         let verts: Vec<Vertex> = points
             .iter()
-            .zip(is_wall.iter().chain(std::iter::repeat(&false)))
-            .map(|(p, w)| Vertex {
+            .zip(is_wall.iter().copied().chain(std::iter::repeat(false)))
+            .take(n_in)
+            .chain(extra.iter().map(|p| (p, true)))
+            .enumerate()
+            .map(|(i, (p, w))| Vertex {
                 p: Point2::new(p[0], p[1]),
-                wall: *w,
+                wall: w,
+                id: i as u32,
             })
             .collect();
-        let t: DelaunayTriangulation<Vertex> = DelaunayTriangulation::bulk_load(verts)
-            .map_err(|e| Error::stage(STAGE, format!("Delaunay triangulation failed: {e:?}")))?;
+        let mut t: ConstrainedDelaunayTriangulation<Vertex> =
+            ConstrainedDelaunayTriangulation::bulk_load(verts)
+                .map_err(|e| Error::stage(STAGE, format!("Delaunay triangulation failed: {e:?}")))?;
+        if !bridges.is_empty() {
+            let mut handle = vec![None; n_in + extra.len()];
+            for v in t.vertices() {
+                if let Some(h) = handle.get_mut(v.data().id as usize) {
+                    *h = Some(v.fix());
+                }
+            }
+            for [a, b] in bridges {
+                if let (Some(ha), Some(hb)) = (handle[a], handle[b]) {
+                    if ha != hb && t.can_add_constraint(ha, hb) {
+                        t.add_constraint(ha, hb);
+                    }
+                }
+            }
+        }
         let mut pts = vec![[0.0; 2]; t.num_vertices()];
         let mut wall = vec![false; t.num_vertices()];
         for v in t.vertices() {
@@ -107,10 +358,12 @@ impl Mesh {
             face_slot[f.fix().index()] = i as u32;
         }
         let mut tris = Vec::with_capacity(nf);
+        let mut bridged: Vec<bool> = Vec::with_capacity(3 * nf);
         let mut nbr = Vec::with_capacity(nf);
         let mut radius = Vec::with_capacity(nf);
         for f in t.inner_faces() {
             let e = f.adjacent_edges();
+            bridged.extend((0..3).map(|i| t.is_constraint_edge(e[i].fix().as_undirected())));
             let v = [
                 e[0].from().fix().index() as u32,
                 e[1].from().fix().index() as u32,
@@ -183,20 +436,23 @@ impl Mesh {
         // Edge "lengths" for the alpha disc: solid wall links count as zero.
         let elen = tris
             .iter()
-            .flat_map(|v| {
+            .enumerate()
+            .flat_map(|(ti, v)| {
                 let p = v.map(|i| pts[i as usize]);
                 let w = v.map(|i| wall[i as usize]);
-                [0, 1, 2].map(|i| {
+                let bridged = &bridged;
+                [0, 1, 2].map(move |i| {
                     let j = (i + 1) % 3;
                     let (a, b) = (p[i], p[j]);
                     let l = ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt();
-                    let solid = w[i]
-                        && w[j]
-                        && (l <= wall_link
-                            || (l <= wall_gap && {
-                                let d = [(b[0] - a[0]) / l, (b[1] - a[1]) / l];
-                                along(v[i] as usize, d) && along(v[j] as usize, d)
-                            }));
+                    let solid = bridged[3 * ti + i]
+                        || w[i]
+                            && w[j]
+                            && (l <= wall_link
+                                || (l <= wall_gap && {
+                                    let d = [(b[0] - a[0]) / l, (b[1] - a[1]) / l];
+                                    along(v[i] as usize, d) && along(v[j] as usize, d)
+                                }));
                     if solid {
                         0.0
                     } else {
@@ -577,6 +833,103 @@ pub(crate) fn adaptive(pts: &Prepared, opts: &ContourOptions) -> Result<Shape> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Wall points every centimetre along `a → b`, leaving out the stretches in `skip` (arc-length
+    /// ranges from `a`).
+    fn wall(a: [f64; 2], b: [f64; 2], skip: &[(f64, f64)], out: &mut Vec<[f64; 2]>) {
+        let l = ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2)).sqrt();
+        let n = (l / 0.01).round() as usize;
+        for k in 0..=n {
+            let t = k as f64 * 0.01;
+            if skip.iter().any(|(s0, s1)| t > *s0 && t < *s1) {
+                continue;
+            }
+            out.push([a[0] + (b[0] - a[0]) * t / l, a[1] + (b[1] - a[1]) * t / l]);
+        }
+    }
+
+    /// Floor points on a 2 cm grid inside the square [0, 2]², keeping those `keep` accepts.
+    fn floor(keep: impl Fn([f64; 2]) -> bool) -> Vec<[f64; 2]> {
+        (1..100)
+            .flat_map(|i| (1..100).map(move |j| [i as f64 * 0.02, j as f64 * 0.02]))
+            .filter(|p| keep(*p))
+            .collect()
+    }
+
+    fn bridges_of(walls: &[[f64; 2]], floor: &[[f64; 2]]) -> (Vec<[f64; 2]>, Vec<[usize; 2]>, usize) {
+        let mut pts = walls.to_vec();
+        pts.extend_from_slice(floor);
+        let is_wall: Vec<bool> = (0..pts.len()).map(|i| i < walls.len()).collect();
+        let (extra, pairs) = wall_bridges(&pts, &is_wall, 0.03, 0.4);
+        (extra, pairs, pts.len())
+    }
+
+    #[test]
+    fn a_gap_in_a_straight_wall_is_bridged_across() {
+        let mut w = Vec::new();
+        wall([0.0, 0.0], [2.0, 0.0], &[(0.9, 1.15)], &mut w);
+        wall([2.0, 0.0], [2.0, 2.0], &[], &mut w);
+        wall([2.0, 2.0], [0.0, 2.0], &[], &mut w);
+        wall([0.0, 2.0], [0.0, 0.0], &[], &mut w);
+        let (extra, pairs, n) = bridges_of(&w, &floor(|_| true));
+        assert!(extra.is_empty(), "no corner: {extra:?}");
+        assert!(!pairs.is_empty());
+        for [a, b] in pairs {
+            assert!(a < n && b < n);
+            let (xa, xb) = (w[a][0].min(w[b][0]), w[a][0].max(w[b][0]));
+            assert!(w[a][1].abs() < 1e-9 && w[b][1].abs() < 1e-9);
+            assert!((xa - 0.9).abs() < 0.011 && (xb - 1.15).abs() < 0.011, "{xa} {xb}");
+        }
+    }
+
+    #[test]
+    fn a_gap_over_a_sharp_corner_is_closed_at_the_corner() {
+        // the bottom wall stops 0.25 m short of the corner (2, 0), the right wall 5 cm above it;
+        // the floor reaches the corner
+        let mut w = Vec::new();
+        wall([0.0, 0.0], [2.0, 0.0], &[(1.75, 3.0)], &mut w);
+        wall([2.0, 0.0], [2.0, 2.0], &[(-1.0, 0.05)], &mut w);
+        wall([2.0, 2.0], [0.0, 2.0], &[], &mut w);
+        wall([0.0, 2.0], [0.0, 0.0], &[], &mut w);
+        let (extra, pairs, n) = bridges_of(&w, &floor(|_| true));
+        assert_eq!(extra.len(), 1, "{extra:?}");
+        let c = extra[0];
+        assert!((c[0] - 2.0).abs() < 0.005 && c[1].abs() < 0.005, "{c:?}");
+        assert_eq!(pairs.iter().filter(|p| p.contains(&n)).count(), 2);
+    }
+
+    #[test]
+    fn a_rounded_corner_no_station_saw_is_not_made_sharp() {
+        // a 0.25 m fillet at (2, 0), its arc unseen: the walls stop at its tangent points and the
+        // floor follows the arc
+        let r = 0.25;
+        let mut w = Vec::new();
+        wall([0.0, 0.0], [2.0, 0.0], &[(2.0 - r, 3.0)], &mut w);
+        wall([2.0, 0.0], [2.0, 2.0], &[(-1.0, r)], &mut w);
+        wall([2.0, 2.0], [0.0, 2.0], &[], &mut w);
+        wall([0.0, 2.0], [0.0, 0.0], &[], &mut w);
+        let inside = |p: [f64; 2]| {
+            let (cx, cy) = (2.0 - r, r);
+            p[0] <= cx || p[1] >= cy || ((p[0] - cx).powi(2) + (p[1] - cy).powi(2)).sqrt() <= r
+        };
+        let (extra, _, _) = bridges_of(&w, &floor(inside));
+        assert!(extra.is_empty(), "{extra:?}");
+    }
+
+    #[test]
+    fn clumps_of_a_far_wall_are_no_ends() {
+        // a thinly scanned wall: 1 cm clumps every 8 cm
+        let mut w = Vec::new();
+        for k in 0..25 {
+            w.push([k as f64 * 0.08, 0.0]);
+            w.push([k as f64 * 0.08 + 0.01, 0.0]);
+        }
+        wall([2.0, 0.0], [2.0, 2.0], &[], &mut w);
+        wall([2.0, 2.0], [0.0, 2.0], &[], &mut w);
+        wall([0.0, 2.0], [0.0, 0.02], &[], &mut w);
+        let (extra, pairs, _) = bridges_of(&w, &floor(|_| true));
+        assert!(extra.is_empty() && pairs.is_empty(), "{extra:?} {pairs:?}");
+    }
 
     /// The curve of cross-s19 at 1M points: level from the third alpha on, then falling again at
     /// the last two, where the outline cuts across a reflex corner. The global minimum picked the
