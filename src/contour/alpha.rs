@@ -6,6 +6,7 @@
 //! order; the boundary check runs an incremental union-find over that prefix, which finds exactly
 //! the alpha a bisection over the (monotone) condition converges to, without re-triangulating.
 
+use super::fit::fit_line;
 use super::grid::Prepared;
 use super::{ContourOptions, STAGE};
 use crate::error::{Error, Result};
@@ -70,28 +71,31 @@ fn circumradius(a: [f64; 2], b: [f64; 2], c: [f64; 2]) -> f64 {
     }
 }
 
+/// A hidden corner proposed for an end: (reach sum, the other end, the corner, the shorter reach).
+type HiddenCorner = (f64, usize, [f64; 2], f64);
+
+/// See [`wall_bridges`]: the side clearance (m) of a gap on the outline.
+const BRIDGE_CLEARANCE: f64 = 0.25;
+
 /// Gaps in the walls' footprint (a cable's shadow on the wall, a duct opening, a stretch no
 /// station saw) that the outline should cross as a wall, not enter: solid links for the
 /// triangulation, found from the wall points themselves rather than from Delaunay edges (floor
 /// points in the gap or strays outside it often leave no edge between its two ends).
 ///
 /// An *end* is a wall point where a straight run of wall points stops: its neighbours near the
-/// run's line reach back at least `wall_link` without a gap of half of it, and nothing of that
-/// line lies ahead within `2 wall_link`. Two ends more than `wall_link` and at most `wall_gap`
-/// apart are joined
+/// run's line reach back at least `wall_link` (and 10 cm) without a gap of half of `wall_link`,
+/// and nothing of that line lies ahead within `2 wall_link` (and 20 cm). Two ends more than
+/// `wall_link` and at most `wall_gap` apart are joined
 /// * straight when their runs face each other on one line (within 8°; the far end off the near
-///   run's line by at most 1.5 cm + 5 % of the gap, and `wall_link / 2`);
+///   run's line by at most 1.5 cm + 5 % of the gap, and `wall_link / 2`) and no other wall points
+///   lie beside the gap within [`BRIDGE_CLEARANCE`];
 /// * through the corner where their lines meet when the runs turn by 30°–150°, each reaching it
-///   within `wall_gap`, both ends choosing each other (the nearest corner), and the corner sharp:
+///   within `wall_gap`, both ends choosing each other (the nearest corner), both runs straight
+///   (the nearer and farther halves of the run's window within 5°), and the corner sharp:
 ///   one run ends within `wall_link` of it, or the floor reaches within `wall_link` of it (a
 ///   rounded corner that no station saw keeps its floor outline).
 ///
 /// Returns the corner points added (indices `points.len()..`) and the joined pairs.
-type HiddenCorner = (f64, usize, [f64; 2], f64);
-
-/// See [`wall_bridges`]: the side clearance (m) of a gap on the outline.
-const BRIDGE_CLEARANCE: f64 = 0.25;
-
 fn wall_bridges(
     points: &[[f64; 2]],
     is_wall: &[bool],
@@ -109,26 +113,15 @@ fn wall_bridges(
     let index = crate::cloud::SpatialIndex::new(&w3);
     let reach = (2.0 * wall_link).max(0.2);
     let back = wall_link.max(0.1);
-    // per wall point: (free direction, run direction) when it ends a straight, continuous run
-    let axis = |q: &[f64; 3], nb: &[usize]| {
-        let (mut sx, mut sy) = (0.0, 0.0);
-        for &j in nb {
-            sx += w3[j][0] - q[0];
-            sy += w3[j][1] - q[1];
-        }
-        let (mx, my) = (sx / nb.len() as f64, sy / nb.len() as f64);
-        let (mut sxx, mut sxy, mut syy) = (0.0, 0.0, 0.0);
-        for &j in nb {
-            let (dx, dy) = (w3[j][0] - q[0] - mx, w3[j][1] - q[1] - my);
-            sxx += dx * dx;
-            sxy += dx * dy;
-            syy += dy * dy;
-        }
-        let th = 0.5 * (2.0 * sxy).atan2(sxx - syy);
-        [th.cos(), th.sin()]
+    // the principal axis of some of the wall points (they are distinct grid centroids)
+    let axis = |nb: &[usize]| {
+        let xy: Vec<[f64; 2]> = nb.iter().map(|&j| [w3[j][0], w3[j][1]]).collect();
+        fit_line(&xy, None).map_or([1.0, 0.0], |(l, _)| l.d)
     };
+    let tip = 0.3 * wall_link;
     let band = 0.35 * wall_link;
-    // per wall point: the free direction when it ends a straight, continuous run
+    // per wall point, when it ends a straight, continuous run: its free direction, and whether the
+    // run is straight enough to make a hidden corner
     let ends: Vec<Option<([f64; 2], bool)>> = w3
         .par_iter()
         .map(|q| {
@@ -136,7 +129,7 @@ fn wall_bridges(
             if local.len() < 3 {
                 return None;
             }
-            let d0 = axis(q, &local);
+            let d0 = axis(&local);
             // the run: the wall points near the line through q (a wall around a corner, clutter
             // beside the wall are not part of it)
             let nb = index.within(q, reach);
@@ -145,7 +138,7 @@ fn wall_bridges(
             if run.len() < 4 {
                 return None;
             }
-            let d = axis(q, &run);
+            let d = axis(&run);
             let at = |j: usize| (w3[j][0] - q[0]) * d[0] + (w3[j][1] - q[1]) * d[1];
             let mut along: Vec<f64> = run
                 .iter()
@@ -153,7 +146,6 @@ fn wall_bridges(
                 .map(|&j| at(j))
                 .collect();
             along.sort_by(f64::total_cmp);
-            let tip = 0.3 * wall_link;
             // nothing of the wall's line ahead; behind, a continuous run reaching back most of the way
             let ahead = |sign: f64| nb.iter().any(|&j| sign * at(j) > tip && off(j, d) <= 1.5 * band);
             let continuous = |xs: &[f64]| xs.windows(2).all(|w| w[1] - w[0] <= 0.5 * wall_link);
@@ -170,13 +162,10 @@ fn wall_bridges(
                         .collect()
                 };
                 let (n, f) = (pick(true), pick(false));
-                if n.len() < 3 {
+                if n.len() < 3 || f.len() < 3 {
                     return false;
                 }
-                if f.len() < 3 {
-                    return false;
-                }
-                let (an, af) = (axis(q, &n), axis(q, &f));
+                let (an, af) = (axis(&n), axis(&f));
                 (an[0] * af[0] + an[1] * af[1]).abs() >= 5f64.to_radians().cos()
             };
             if !ahead(1.0) && lo <= -back && continuous(&along) {
@@ -235,7 +224,6 @@ fn wall_bridges(
                 // a + s ua = b + t ub
                 let sa = (dx * ub[1] - dy * ub[0]) / cross;
                 let tb = (dx * ua[1] - dy * ua[0]) / cross;
-                let tip = 0.3 * wall_link;
                 if sa < -tip || tb < -tip || sa > wall_gap || tb > wall_gap {
                     continue;
                 }
@@ -266,12 +254,15 @@ fn wall_bridges(
     }
     // A hidden corner is kept when both ends chose each other and it is sharp, not a rounded one
     // no station saw: one run reaches it (its end is on the other run's line), or the floor does.
+    let mut extra: Vec<[f64; 2]> = Vec::new();
+    if corner_of.iter().all(Option::is_none) {
+        return (extra, out);
+    }
     let floor: Vec<[f64; 3]> = (0..points.len())
         .filter(|&i| !is_wall.get(i).copied().unwrap_or(false))
         .map(|i| [points[i][0], points[i][1], 0.0])
         .collect();
     let floor_index = crate::cloud::SpatialIndex::new(&floor);
-    let mut extra: Vec<[f64; 2]> = Vec::new();
     for a in 0..walls.len() {
         let Some((_, b, p, reach_min)) = corner_of[a] else {
             continue;
@@ -309,7 +300,6 @@ impl Mesh {
         let verts: Vec<Vertex> = points
             .iter()
             .zip(is_wall.iter().copied().chain(std::iter::repeat(false)))
-            .take(n_in)
             .chain(extra.iter().map(|p| (p, true)))
             .enumerate()
             .map(|(i, (p, w))| Vertex {
