@@ -239,6 +239,17 @@ fn a_line_turning_back_is_no_spike_and_a_step_is_two_corners() {
     assert_dense_cases_meet_the_targets(&[(WellKind::Corner, 14, 0.005)]);
 }
 
+/// A bracket's points just inside a thinly scanned stretch of wall near a corner (straight seed
+/// 23 at 1M points, 3 mm noise). The outline notches in to them; the wall points of the notch
+/// (the bracket's clump at one end, the corner's at the other) fitted one circle, and the merged
+/// arc bulged 7.8 cm out through the wall as a half circle. A merged arc needs wall points along
+/// its sweep; and the wall beyond the corner, followed by a few of its own points past the neck,
+/// is still a wall (a neighbour on the same line does not make it a chord).
+#[test]
+fn two_clumps_are_no_arc() {
+    assert_dense_cases_meet_the_targets(&[(WellKind::Straight, 23, 0.003)]);
+}
+
 /// The alpha curve of cross seed 19 at 1M points (3 mm noise) levels from its third alpha on and
 /// falls again at the last two, where the outline cuts across a reflex corner; settling at the
 /// curve's global minimum took the last alpha (0.40 m) and the corner's 0.1 m fillet became a

@@ -527,6 +527,15 @@ fn merge_arcs(prims: &mut Vec<Prim>, l: &[[f64; 2]], max_r: f64) {
             if bent(&line, &both, max_r).is_none() {
                 continue;
             }
+            // The wall points must lie along the merged arc, not in two clumps at its ends: any
+            // circle passes through two clumps, and across a gap in the wall (a bracket's points
+            // at one end, the next wall's at the other) it bulged out as a half circle (1M
+            // straight-s23: 7.8 cm).
+            let piece = piece_points(l, a.s, a.len + b.len);
+            let sw = swept(c.c, &piece);
+            if arc_coverage(&c, piece[0], sw, &both) < MERGE_COVERAGE {
+                continue;
+            }
             let other = prims.remove(j);
             let i = if j < i { i - 1 } else { i };
             let p = &mut prims[i];
@@ -534,12 +543,34 @@ fn merge_arcs(prims: &mut Vec<Prim>, l: &[[f64; 2]], max_r: f64) {
             p.seen += other.seen;
             p.walls += other.walls;
             p.support.extend(other.support);
-            let sw = swept(c.c, &piece_points(l, p.s, p.len));
             p.geom = Geom::Arc(c, sw > 0.0);
             changed = true;
             break;
         }
     }
+}
+
+/// A merged arc needs wall points on at least this share of its sweep ([`arc_coverage`]).
+const MERGE_COVERAGE: f64 = 0.5;
+
+/// Share of the arc of `c` from `start` sweeping `sweep` radians (signed, may exceed π) that has
+/// points of `pts` on it: the sweep is cut into [`COVERAGE_BINS`] equal parts, and a part counts
+/// when one of the points lies in its angular range.
+fn arc_coverage(c: &Circle, start: [f64; 2], sweep: f64, pts: &[[f64; 2]]) -> f64 {
+    let span = sweep.abs();
+    if span < 1e-9 {
+        return 0.0;
+    }
+    let a0 = sub(start, c.c);
+    let mut bins = [false; COVERAGE_BINS];
+    for q in pts {
+        let v = sub(*q, c.c);
+        let t = (cross(a0, v).atan2(dot(a0, v)) * sweep.signum()).rem_euclid(std::f64::consts::TAU);
+        if t <= span {
+            bins[((t / span * COVERAGE_BINS as f64) as usize).min(COVERAGE_BINS - 1)] = true;
+        }
+    }
+    bins.iter().filter(|b| **b).count() as f64 / COVERAGE_BINS as f64
 }
 
 fn line_circle(line: &Line, c: &Circle) -> Vec<[f64; 2]> {
@@ -669,6 +700,9 @@ fn occupancy(p: &Prim, l: &[[f64; 2]]) -> f64 {
     bins.iter().filter(|b| **b).count() as f64 / nb as f64
 }
 
+/// Lines this close in direction (sin of 2°) and offset are one wall ([`own_share`]).
+const SAME_LINE_SIN: f64 = 0.035;
+
 /// Share of piece `i`'s wall points that are not on the line of a neighbouring piece (within its
 /// noise band, ≥ 8 mm). A chord across a corner nobody saw gets only the ends of its two walls.
 fn own_share(prims: &[Prim], i: usize) -> f64 {
@@ -677,6 +711,10 @@ fn own_share(prims: &[Prim], i: usize) -> f64 {
     if p.support.is_empty() || n < 3 {
         return 1.0;
     }
+    let own_line = match p.geom {
+        Geom::Line(line) => Some(line),
+        Geom::Arc(..) => None,
+    };
     let lines: Vec<(Line, f64)> = [(i + n - 1) % n, (i + 1) % n]
         .iter()
         .filter_map(|&j| match prims[j].geom {
@@ -684,6 +722,11 @@ fn own_share(prims: &[Prim], i: usize) -> f64 {
                 Some((line, (2.5 * line_sigma(&line, &prims[j].support)).max(0.008)))
             }
             _ => None,
+        })
+        // A neighbour on the piece's own line (a few points of the same wall beyond a notch)
+        // says nothing about a chord: a chord's points lie on neighbours that meet it at an angle.
+        .filter(|(line, band)| {
+            own_line.is_none_or(|o| cross(o.d, line.d).abs() > SAME_LINE_SIN || line.side(o.p).abs() > *band)
         })
         .collect();
     let own = p
@@ -1168,4 +1211,105 @@ pub(crate) fn vectorize(pts: &Prepared, outline: &[[f64; 2]], opts: &ContourOpti
         contour: c,
         segments: segs,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::f64::consts::{FRAC_PI_2, PI};
+
+    /// ±1 mm of scatter, so that noise bands are not zero.
+    fn jitter(k: usize) -> f64 {
+        if k % 2 == 0 {
+            0.001
+        } else {
+            -0.001
+        }
+    }
+
+    fn on_circle(c: [f64; 2], r: f64, from_deg: f64, to_deg: f64, n: usize) -> Vec<[f64; 2]> {
+        (0..n)
+            .map(|k| {
+                let t = (from_deg + (to_deg - from_deg) * k as f64 / (n - 1).max(1) as f64).to_radians();
+                [c[0] + r * t.cos(), c[1] + r * t.sin()]
+            })
+            .collect()
+    }
+
+    fn line_prim(from: [f64; 2], to: [f64; 2], n: usize) -> Prim {
+        let support: Vec<[f64; 2]> = (0..n)
+            .map(|k| {
+                let t = k as f64 / (n - 1) as f64;
+                let e = jitter(k);
+                let d = sub(to, from);
+                let len = norm(d);
+                [
+                    from[0] + t * d[0] - e * d[1] / len,
+                    from[1] + t * d[1] + e * d[0] / len,
+                ]
+            })
+            .collect();
+        let (line, _) = fit_line(&support, None).unwrap();
+        Prim {
+            s: 0,
+            len: 1,
+            geom: Geom::Line(line),
+            walls: support.len(),
+            seen: support.len(),
+            support,
+            fillet: false,
+        }
+    }
+
+    #[test]
+    fn arc_coverage_counts_the_sweep_with_points() {
+        let c = Circle {
+            c: [0.0, 0.0],
+            r: 0.1,
+        };
+        let start = [0.1, 0.0];
+        // points all along a quarter turn, counter-clockwise
+        let along = on_circle(c.c, c.r, 0.0, 90.0, 40);
+        assert_eq!(arc_coverage(&c, start, FRAC_PI_2, &along), 1.0);
+        // two clumps at the ends of a half turn
+        let mut clumps = on_circle(c.c, c.r, 0.0, 15.0, 10);
+        clumps.extend(on_circle(c.c, c.r, 165.0, 180.0, 10));
+        let cov = arc_coverage(&c, start, PI, &clumps);
+        assert!(cov <= 0.3, "{cov}");
+        // the same points swept the other way round lie off the arc but for its two ends
+        let cov = arc_coverage(&c, start, -PI, &clumps);
+        assert!(cov <= 0.2, "{cov}");
+        // a sweep over more than half a turn
+        let along = on_circle(c.c, c.r, 0.0, 270.0, 100);
+        assert_eq!(arc_coverage(&c, start, 1.5 * PI, &along), 1.0);
+        assert_eq!(arc_coverage(&c, start, 0.0, &along), 0.0);
+    }
+
+    #[test]
+    fn a_chord_has_its_points_on_its_neighbours() {
+        // two walls meeting at (1, 1); the chord across the corner holds the ends of both
+        let a = line_prim([1.0, -1.0], [1.0, 0.8], 200);
+        let mut chord = line_prim([1.0, 0.8], [0.8, 1.0], 20);
+        chord.support = (0..10)
+            .map(|k| [1.0 + jitter(k), 0.8 + 0.02 * k as f64])
+            .chain((0..10).map(|k| [0.8 + 0.02 * k as f64, 1.0 + jitter(k)]))
+            .collect();
+        let b = line_prim([0.8, 1.0], [-1.0, 1.0], 200);
+        let prims = vec![a, chord, b];
+        assert!(own_share(&prims, 1) < 0.1, "{}", own_share(&prims, 1));
+    }
+
+    #[test]
+    fn a_neighbour_on_the_same_line_does_not_make_a_chord() {
+        // a long wall, a piece of the same wall beyond a notch, and a wall at a right angle
+        let wall = line_prim([-1.0, 1.0], [0.5, 1.0], 300);
+        let beyond = line_prim([0.6, 1.0], [0.9, 1.0], 20);
+        let side = line_prim([1.0, 1.0], [1.0, -1.0], 200);
+        let prims = vec![beyond, wall, side];
+        assert_eq!(own_share(&prims, 1), 1.0);
+        // ... but a neighbour at an angle to it still takes its points
+        let across = line_prim([-1.0, 1.0], [0.5, 1.15], 300);
+        let prims = vec![prims[0].clone(), across, prims[2].clone()];
+        assert!(own_share(&prims, 1) < 1.0);
+    }
 }
