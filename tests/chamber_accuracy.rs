@@ -117,10 +117,11 @@ fn most_scans_meet_every_target() {
     }
 }
 
-/// The full issue-3 contour targets. Not all met yet (2 of the 12 scans miss, see
-/// docs/accuracy.md): run with `--ignored`.
+/// The full issue-3 contour targets on all 12 scans (every kind; seeds 1, 2, 3 at 2, 3 and 5 mm
+/// noise). The last to miss, corner-s1 at 2 mm (a far wall scanned so thinly that a 1 m stretch
+/// of it stood apart, and the corner was cut 26 cm), meets them since thin stretches of a wall
+/// join it (docs/algorithms/contour.md §3).
 #[test]
-#[ignore = "2 of the 12 scans miss a target yet; see docs/accuracy.md"]
 fn every_kind_meets_the_targets() {
     let rows = all_cases();
     let failed = missed_targets(&rows, &Targets::default());

@@ -354,8 +354,9 @@ fn merge_consistent(prims: &mut Vec<Prim>, l: &[[f64; 2]], max_r: f64) {
         let n = prims.len();
         'pairs: for i in 0..n {
             // The next piece, or the one after a notch of up to [`MAX_NOTCH_PIECES`] pieces (a
-            // cable, a bracket or a cable rack against the wall), or after a longer notch without
-            // any wall point that the floor outline makes into the chamber ([`MAX_BLIND_NOTCH`]).
+            // cable, a bracket or a cable rack against the wall), or after a longer notch that the
+            // floor outline makes into the chamber ([`MAX_BLIND_NOTCH`]) without any wall point or
+            // with a few on the wall's line ([`THIN_STRETCH`]).
             let mut notch = 0.0;
             let mut blind = true;
             for skip in 0..=MAX_BLIND_NOTCH_PIECES {
@@ -367,11 +368,8 @@ fn merge_consistent(prims: &mut Vec<Prim>, l: &[[f64; 2]], max_r: f64) {
                     let p = &prims[(i + skip) % n];
                     notch += rough_len(p, l);
                     blind &= p.walls == 0;
-                    let fits = if blind {
-                        notch < MAX_BLIND_NOTCH
-                    } else {
-                        skip <= MAX_NOTCH_PIECES && notch < MAX_NOTCH
-                    };
+                    // Past the ordinary notch, an unseen or thinly scanned stretch (checked below).
+                    let fits = notch < MAX_BLIND_NOTCH;
                     if !fits {
                         break;
                     }
@@ -400,18 +398,26 @@ fn merge_consistent(prims: &mut Vec<Prim>, l: &[[f64; 2]], max_r: f64) {
                 {
                     continue;
                 }
-                // Beyond the ordinary notch, only an unseen stretch: the floor outline retreats
-                // into the chamber (every vertex on the chamber's side of the wall, within its
-                // band) because no station saw the floor or the wall there.
-                if (skip > MAX_NOTCH_PIECES || notch >= MAX_NOTCH)
-                    && !(1..=skip).all(|k| {
+                // Beyond the ordinary notch, only an unseen or thinly scanned stretch: the floor
+                // outline retreats into the chamber (every vertex on the chamber's side of the
+                // wall, within its band) because no station saw the floor or the wall there, or
+                // saw the wall only in a few points, all on its line.
+                if skip > MAX_NOTCH_PIECES || notch >= MAX_NOTCH {
+                    let inside = (1..=skip).all(|k| {
                         let p = &prims[(i + k) % n];
                         piece_points(l, p.s, p.len)
                             .iter()
                             .all(|q| inner_sign * line.side(*q) >= -band)
-                    })
-                {
-                    continue;
+                    });
+                    let between: Vec<[f64; 2]> = (1..=skip)
+                        .flat_map(|k| prims[(i + k) % n].support.iter().copied())
+                        .collect();
+                    // ... and thinly: a stretch scanned like the wall would have been a part of it
+                    let density = |p: &Prim| p.walls as f64 / rough_len(p, l).max(1e-9);
+                    let thin = (between.len() as f64) < THIN_STRETCH * density(a).max(density(b)) * notch;
+                    if !inside || !(blind || (thin && inliers(&line, &between, band) >= 0.7)) {
+                        continue;
+                    }
                 }
                 // The notch's own wall points are not on this wall; its vertices are.
                 prims.rotate_left(i);
@@ -439,6 +445,11 @@ const MAX_NOTCH: f64 = 1.0;
 /// points: 28 pieces, 2 m of outline beside a 0.8 m unseen stretch of wall).
 const MAX_BLIND_NOTCH_PIECES: usize = 64;
 const MAX_BLIND_NOTCH: f64 = 3.0;
+/// A stretch as long as a blind notch but with wall points joins the wall around it when they lie
+/// on its line and are this much sparser per metre than the better scanned of its two parts: a
+/// wall far from every station (60k corner-s1 at 2 mm: 20 points on 1.04 m, against 185 per metre
+/// on the wall before it; a cable rack on a wall has as many as the wall).
+const THIN_STRETCH: f64 = 0.25;
 
 /// How much closer than on the line the points must lie on the circle ([`bent`]). It was 2: with
 /// 5 mm range noise (1M-point cross-s11 and tee-s5) the chord of a 0.3 m reflex fillet has a
