@@ -213,10 +213,12 @@ proptest! {
     })]
 
     /// Random convex polygons (5–8 corners on an ellipse), with the synthetic plan's wall gaps,
-    /// shadows, a pillar and strays. Known limit (docs/algorithms/contour.md): a sharp corner
+    /// shadows, a pillar and strays. Known limits (docs/algorithms/contour.md): a sharp corner
     /// hidden by a wall gap where a wall's run before it is short or a floor shadow covers it is
-    /// still lost (IoU 0.83 with this seed: n = 7, seed 193); the cases of the regression tests
-    /// above are fixed.
+    /// still lost (IoU 0.83: n = 7, seed 193); and the case this seed shrinks to (2026-12-19:
+    /// n = 6, a = 1.063, b = 1.242, seed 959, IoU 0.69): the pillar's two shadows cut the floor
+    /// from the pillar to two walls, one of them at a wall gap, and the outline keeps the larger
+    /// part only. The cases of the regression tests above are fixed.
     #[test]
     #[ignore = "known limit: a corner hidden by a wall gap with a short run or a shadow at it (IoU < 0.9)"]
     fn convex_polygons(n in 5usize..9, a in 1.0f64..2.0, b in 0.8f64..1.5, seed in 0u64..1000, yaw in 0.0f64..360.0) {
