@@ -58,8 +58,11 @@ pub fn axis_points(
         .collect()
 }
 
-/// The circle through the origin and two points, `None` when they are (nearly) collinear.
-fn circle_through_origin(a: [f64; 2], b: [f64; 2]) -> Option<Circle> {
+/// The circle through the origin and two points with a radius in `[r_lo, r_hi]`; `None` when they
+/// are (nearly) collinear or the radius is outside. The radius is `hypot` of the centre (as always),
+/// but only for circles whose squared radius is not clearly outside the range: most sampled pairs
+/// give implausible circles, and `hypot` costs several times the rest.
+fn circle_through_origin(a: [f64; 2], b: [f64; 2], r_lo: f64, r_hi: f64) -> Option<Circle> {
     // |c|² = |c − a|² and |c|² = |c − b|²  ⇒  2 c·a = |a|², 2 c·b = |b|².
     let det = 2.0 * (a[0] * b[1] - a[1] * b[0]);
     if det.abs() < 1e-12 {
@@ -69,10 +72,16 @@ fn circle_through_origin(a: [f64; 2], b: [f64; 2]) -> Option<Circle> {
     let lb = b[0] * b[0] + b[1] * b[1];
     let cx = (la * b[1] - lb * a[1]) / det;
     let cy = (a[0] * lb - b[0] * la) / det;
-    Some(Circle {
-        c: [cx, cy],
-        r: cx.hypot(cy),
-    })
+    // cx² + cy² is within a few ulps of hypot²: a margin of 1e-9 never rejects a radius in range.
+    let r2 = cx * cx + cy * cy;
+    if r2 < r_lo * r_lo * (1.0 - 1e-9) || r2 > r_hi * r_hi * (1.0 + 1e-9) {
+        return None;
+    }
+    let r = cx.hypot(cy);
+    if r < r_lo || r > r_hi {
+        return None;
+    }
+    Some(Circle { c: [cx, cy], r })
 }
 
 fn project(pts: &[V3], nb: &[usize], o: V3, u: V3, v: V3) -> Vec<[f64; 2]> {
@@ -94,24 +103,24 @@ fn seed_circle(q: &[[f64; 2]], fp: &FitParams, rng: &mut crate::rng::Rng) -> Opt
         if a == b {
             continue;
         }
-        let Some(c) = circle_through_origin(q[a], q[b]) else {
+        let Some(c) = circle_through_origin(q[a], q[b], 0.7 * fp.r_min, 1.3 * fp.r_max) else {
             continue;
         };
-        if c.r < 0.7 * fp.r_min || c.r > 1.3 * fp.r_max {
-            continue;
-        }
         // |‖p − c‖ − r| < ε without a square root: (r − ε)² < ‖p − c‖² < (r + ε)².
         let lo = (c.r - fp.eps).max(0.0).powi(2);
         let hi = (c.r + fp.eps).powi(2);
-        let cnt = q
-            .iter()
-            .filter(|p| {
-                let (dx, dy) = (p[0] - c.c[0], p[1] - c.c[1]);
-                let d2 = dx * dx + dy * dy;
-                d2 > lo && d2 < hi
-            })
-            .count();
-        if best.is_none_or(|(k, _)| cnt > k) {
+        // Only a count above the best so far matters: stop once the points left cannot reach it.
+        let need = best.map_or(0, |(k, _)| k + 1);
+        let mut cnt = 0usize;
+        for (i, p) in q.iter().enumerate() {
+            if cnt + (n - i) < need {
+                break;
+            }
+            let (dx, dy) = (p[0] - c.c[0], p[1] - c.c[1]);
+            let d2 = dx * dx + dy * dy;
+            cnt += (d2 > lo && d2 < hi) as usize;
+        }
+        if cnt >= need {
             best = Some((cnt, c));
         }
     }
@@ -184,24 +193,26 @@ fn fit_seed(pts: &[V3], index: &SpatialIndex, s: usize, fp: &FitParams) -> Optio
         let (u, v) = basis(d);
         let q = project(pts, &nb, ps, u, v);
         let (c, rms, n_in) = seed_circle(&q, fp, &mut rng)?;
-        let inl: Vec<usize> = nb
+        // Inliers as positions in `nb` (and `q`).
+        let inl: Vec<usize> = q
             .iter()
-            .zip(&q)
+            .enumerate()
             .filter(|(_, w)| {
                 let (dx, dy) = (w[0] - c.c[0], w[1] - c.c[1]);
                 ((dx * dx + dy * dy).sqrt() - c.r).abs() < 1.5 * fp.eps
             })
-            .map(|(j, _)| *j)
+            .map(|(k, _)| k)
             .collect();
-        result = Some((c, rms, n_in, u, v, inl.clone()));
         if round == 0 {
             // Re-estimate the direction from this cable's own points only.
             let mut ci = Cov::default();
-            for &j in &inl {
-                ci.add(sub(pts[j], ps), 1.0);
+            for &k in &inl {
+                ci.add(sub(pts[nb[k]], ps), 1.0);
             }
+            let n_inl = inl.len();
+            result = Some((c, rms, n_in, u, v, q, inl));
             let (vv, ve) = sym_eigen(ci.central());
-            if inl.len() < 6 || vv[1] > 0.5 * vv[0] {
+            if n_inl < 6 || vv[1] > 0.5 * vv[0] {
                 break;
             }
             let nd = if dot(ve[0], d) < 0.0 {
@@ -214,33 +225,32 @@ fn fit_seed(pts: &[V3], index: &SpatialIndex, s: usize, fp: &FitParams) -> Optio
                 break;
             }
             d = nd;
+        } else {
+            result = Some((c, rms, n_in, u, v, q, inl));
         }
     }
-    let (c, rms, n_in, u, v, inl) = result?;
+    // `q` is the cross-section of the round that gave the circle (same frame `u`, `v`).
+    let (c, rms, n_in, u, v, q, inl) = result?;
     if c.r < 0.7 * fp.r_min || c.r > 1.3 * fp.r_max || n_in < 6 || 3 * n_in < nb.len() {
-        return None;
-    }
-    let inside = nb
-        .iter()
-        .filter(|&&j| {
-            let w = sub(pts[j], ps);
-            let (a, b) = (dot(w, u) - c.c[0], dot(w, v) - c.c[1]);
-            a * a + b * b < 0.36 * c.r * c.r
-        })
-        .count();
-    if 5 * inside > n_in {
         return None;
     }
     let seed_res = (c.c[0].hypot(c.c[1]) - c.r).abs();
     if seed_res > 1.5 * fp.eps || rms > 0.8 * fp.eps {
         return None;
     }
+    let inside = q
+        .iter()
+        .filter(|w| {
+            let (a, b) = (w[0] - c.c[0], w[1] - c.c[1]);
+            a * a + b * b < 0.36 * c.r * c.r
+        })
+        .count();
+    if 5 * inside > n_in {
+        return None;
+    }
     let mut angles: Vec<f64> = inl
         .iter()
-        .map(|&j| {
-            let w = sub(pts[j], ps);
-            (dot(w, v) - c.c[1]).atan2(dot(w, u) - c.c[0])
-        })
+        .map(|&k| (q[k][1] - c.c[1]).atan2(q[k][0] - c.c[0]))
         .collect();
     let (span, hole) = arc_stats(&mut angles);
     if span < 0.8 || hole > 0.5 * span {
