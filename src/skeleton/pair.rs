@@ -64,8 +64,10 @@ fn frame(pts: &[V3], k: usize) -> Option<(V3, V3, V3)> {
     Some((t, u, v))
 }
 
-/// The circle through three points, `None` when they are (nearly) collinear.
-fn circle3(a: [f64; 2], b: [f64; 2], c: [f64; 2]) -> Option<Circle> {
+/// The circle through three points with a radius in `[r_lo, r_hi]`, `None` when they are (nearly)
+/// collinear or the radius is outside (rejected on the squared radius first: `hypot` is costly and
+/// most sampled triples give implausible circles).
+fn circle3(a: [f64; 2], b: [f64; 2], c: [f64; 2], r_lo: f64, r_hi: f64) -> Option<Circle> {
     let (bx, by) = (b[0] - a[0], b[1] - a[1]);
     let (cx, cy) = (c[0] - a[0], c[1] - a[1]);
     let det = 2.0 * (bx * cy - by * cx);
@@ -76,9 +78,18 @@ fn circle3(a: [f64; 2], b: [f64; 2], c: [f64; 2]) -> Option<Circle> {
     let lc = cx * cx + cy * cy;
     let ox = (lb * cy - lc * by) / det;
     let oy = (bx * lc - cx * lb) / det;
+    // ox² + oy² is within a few ulps of hypot²: a margin of 1e-9 never rejects a radius in range.
+    let r2 = ox * ox + oy * oy;
+    if r2 < r_lo * r_lo * (1.0 - 1e-9) || r2 > r_hi * r_hi * (1.0 + 1e-9) {
+        return None;
+    }
+    let r = ox.hypot(oy);
+    if r < r_lo || r > r_hi {
+        return None;
+    }
     Some(Circle {
         c: [a[0] + ox, a[1] + oy],
-        r: ox.hypot(oy),
+        r,
     })
 }
 
@@ -344,40 +355,47 @@ fn window_partner(q: &[[f64; 2]], r: f64, pp: &PairParams, rng: &mut crate::rng:
             .collect()
     };
     // Hypotheses: circles through three sampled points with a plausible radius.
-    let mut hyps: Vec<(Circle, Vec<f64>, f64)> = Vec::with_capacity(pp.hypotheses);
+    let mut circles: Vec<Circle> = Vec::with_capacity(pp.hypotheses);
     for _ in 0..pp.hypotheses {
         let (a, b, c) = (rng.below(n), rng.below(n), rng.below(n));
         if a == b || b == c || a == c {
             continue;
         }
-        let Some(circ) = circle3(q[a], q[b], q[c]) else {
-            continue;
-        };
-        if circ.r < pp.r_min || circ.r > pp.r_max {
-            continue;
-        }
-        let res = residuals(&circ);
-        if res.iter().filter(|&&e| e < c2).count() >= pp.min_inliers {
-            let cost = res.iter().sum();
-            hyps.push((circ, res, cost));
+        if let Some(circ) = circle3(q[a], q[b], q[c], pp.r_min, pp.r_max) {
+            circles.push(circ);
         }
     }
+    // A hypothesis counts with enough inliers; it keeps its residuals and their sum.
+    let scored = |c: &Circle| -> Option<(Circle, Vec<f64>, f64)> {
+        let res = residuals(c);
+        (res.iter().filter(|&&e| e < c2).count() >= pp.min_inliers).then(|| {
+            let cost = res.iter().sum();
+            (*c, res, cost)
+        })
+    };
     // The found cable's own circle (A candidates): near the axis, not larger than it was found.
     let is_a = |c: &Circle| c.c[0].hypot(c.c[1]) <= 0.5 * r + eps && c.r >= 0.5 * r && c.r <= 1.15 * r;
-    // The few best A hypotheses are paired with every other hypothesis.
-    let mut a_cands: Vec<usize> = (0..hyps.len()).filter(|&i| is_a(&hyps[i].0)).collect();
-    a_cands.sort_by(|&x, &y| hyps[x].2.total_cmp(&hyps[y].2));
-    a_cands.truncate(8);
-    let single = a_cands.first().map_or(f64::INFINITY, |&i| hyps[i].2);
+    // The few best A hypotheses (stable order: by cost, then drawn first) are paired with every
+    // other hypothesis.
+    let mut a_hyps: Vec<(Circle, Vec<f64>, f64)> = circles.iter().filter(|c| is_a(c)).filter_map(scored).collect();
+    a_hyps.sort_by(|x, y| x.2.total_cmp(&y.2));
+    a_hyps.truncate(8);
+    let single = a_hyps.first().map_or(f64::INFINITY, |h| h.2);
+    let tangent = |ca: &Circle, cb: &Circle| {
+        let d = norm2d(ca.c[0] - cb.c[0], ca.c[1] - cb.c[1]);
+        (d - (ca.r + cb.r)).abs() <= tangent_tol
+    };
+    // Only the other hypotheses tangent to one of those can pair: the rest are not scored (in
+    // drawing order, as the pairing below goes through them).
+    let b_hyps: Vec<(Circle, Vec<f64>, f64)> = circles
+        .iter()
+        .filter(|cb| !is_a(cb) && a_hyps.iter().any(|(ca, _, _)| tangent(ca, cb)))
+        .filter_map(scored)
+        .collect();
     let mut best: Option<(f64, usize, usize)> = None;
-    for &ia in &a_cands {
-        let (ca, ra, _) = &hyps[ia];
-        for (ib, (cb, rb, _)) in hyps.iter().enumerate() {
-            if ib == ia || is_a(cb) {
-                continue;
-            }
-            let d = norm2d(ca.c[0] - cb.c[0], ca.c[1] - cb.c[1]);
-            if (d - (ca.r + cb.r)).abs() > tangent_tol {
+    for (ia, (ca, ra, _)) in a_hyps.iter().enumerate() {
+        for (ib, (cb, rb, _)) in b_hyps.iter().enumerate() {
+            if !tangent(ca, cb) {
                 continue;
             }
             let mut cost = 0.0;
@@ -403,7 +421,7 @@ fn window_partner(q: &[[f64; 2]], r: f64, pp: &PairParams, rng: &mut crate::rng:
         return None;
     }
     // Refine each circle on its own points (those nearer to it than to the other).
-    let (ca0, cb0) = (hyps[ia].0, hyps[ib].0);
+    let (ca0, cb0) = (a_hyps[ia].0, b_hyps[ib].0);
     let res = |c: &Circle, p: &[f64; 2]| (norm2d(p[0] - c.c[0], p[1] - c.c[1]) - c.r).abs();
     let own_b: Vec<[f64; 2]> = q
         .iter()
@@ -483,15 +501,33 @@ fn fit_tangent(q: &[[f64; 2]], a: &Circle, b0: &Circle, pp: &PairParams, c2: f64
         let (r_c, p_c) = if dr < 0.001 { (best.1, best.2) } else { (0.0, 0.0) };
         let nr = ((r_hi - r_lo) / dr).round() as usize;
         let np = ((p_hi - p_lo) / dp).round() as usize;
+        // The grid's directions and their cosines and sines, once per grid (not per radius).
+        let dirs: Vec<(f64, f64, f64)> = (0..=np)
+            .map(|j| {
+                let phi = p_c + p_lo + j as f64 * dp;
+                (phi, phi.cos(), phi.sin())
+            })
+            .collect();
         for i in 0..=nr {
             let rb = r_c + r_lo + i as f64 * dr;
             if rb < pp.r_min || rb > pp.r_max {
                 continue;
             }
-            for j in 0..=np {
-                let phi = p_c + p_lo + j as f64 * dp;
-                let c = make(rb, phi);
-                let k = cost(&c);
+            for &(phi, cs, sn) in &dirs {
+                // `make(rb, phi)` with the cached cosine and sine.
+                let c = Circle {
+                    c: [a.c[0] + (a.r + rb) * cs, a.c[1] + (a.r + rb) * sn],
+                    r: rb,
+                };
+                // The sum only grows (non-negative terms): stop once it reaches the best.
+                let mut k = 0.0;
+                for p in q {
+                    let e = norm2d(p[0] - c.c[0], p[1] - c.c[1]) - c.r;
+                    k += (e * e).min(c2);
+                    if k >= best.0 {
+                        break;
+                    }
+                }
                 if k < best.0 {
                     best = (k, rb, phi);
                 }
