@@ -253,8 +253,29 @@ fn track(
     (out, used)
 }
 
-/// Grows every cable at both ends (sequentially, so a grown stretch is claimed before the next
+/// Whether `end_tangent(pts, false, span)` stops within `pts` (the polyline is at least `span`
+/// long walked back from its last vertex, summed as `end_tangent` sums it): then vertices put before
+/// `pts[0]` do not change it.
+fn tangent_within(pts: &[V3], span: f64) -> bool {
+    let Some(&e) = pts.last() else {
+        return false;
+    };
+    let mut acc = 0.0;
+    let mut prev = e;
+    for p in pts.iter().rev().skip(1) {
+        acc += dist(prev, *p);
+        prev = *p;
+        if acc >= span {
+            return true;
+        }
+    }
+    false
+}
+
+/// Grows every cable at both ends (cable after cable, so a grown stretch is claimed before the next
 /// cable grows). Cables keep their radius; `support` counts the points the new stretches used.
+/// The two ends of one cable are tracked side by side when the second end's start tangent cannot
+/// see what the first added (the same result as one after the other).
 pub fn grow(
     cables: &mut [Refined],
     pts: &[V3],
@@ -266,30 +287,46 @@ pub fn grow(
     for me in 0..cables.len() {
         // Claims ignore `me`'s own vertices, so one set serves both of its ends.
         let claims = Claims::new(cables);
-        for end in 0..2 {
+        let c = &cables[me];
+        if c.pts.len() < 2 {
             deadline.check("cables")?;
-            let c = &cables[me];
-            if c.pts.len() < 2 {
-                continue;
-            }
-            let path: Vec<V3> = if end == 1 {
-                c.pts.clone()
-            } else {
-                c.pts.iter().rev().copied().collect()
-            };
-            let (add_pts, used) = track(&path, c.radius, me, pts, index, &claims, bounds, gp);
-            if add_pts.is_empty() {
-                continue;
-            }
+            deadline.check("cables")?;
+            continue;
+        }
+        let r = c.radius;
+        let run = |path: &[V3]| track(path, r, me, pts, index, &claims, bounds, gp);
+        let start_path: Vec<V3> = c.pts.iter().rev().copied().collect();
+        if tangent_within(&c.pts, 0.2) {
+            deadline.check("cables")?;
+            let ((add0, used0), (add1, used1)) = rayon::join(|| run(&start_path), || run(&c.pts));
             let c = &mut cables[me];
-            c.support += used;
-            if end == 1 {
-                c.pts.extend(add_pts);
-            } else {
-                let mut v: Vec<V3> = add_pts.into_iter().rev().collect();
+            if !add0.is_empty() {
+                c.support += used0;
+                let mut v: Vec<V3> = add0.into_iter().rev().collect();
                 v.extend_from_slice(&c.pts);
                 c.pts = v;
             }
+            deadline.check("cables")?;
+            if !add1.is_empty() {
+                c.support += used1;
+                c.pts.extend(add1);
+            }
+            continue;
+        }
+        deadline.check("cables")?;
+        let (add0, used0) = run(&start_path);
+        let c = &mut cables[me];
+        if !add0.is_empty() {
+            c.support += used0;
+            let mut v: Vec<V3> = add0.into_iter().rev().collect();
+            v.extend_from_slice(&c.pts);
+            c.pts = v;
+        }
+        deadline.check("cables")?;
+        let (add1, used1) = track(&c.pts, r, me, pts, index, &claims, bounds, gp);
+        if !add1.is_empty() {
+            c.support += used1;
+            c.pts.extend(add1);
         }
     }
     Ok(())

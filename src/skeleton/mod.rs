@@ -31,6 +31,7 @@ use crate::error::{Error, Result};
 use crate::pipeline::types::{Cable, CableEnd, Segment};
 use crate::types::Neck;
 use geom::*;
+use rayon::prelude::*;
 
 /// What the cable stage knows about the chamber (all in the input frame).
 #[derive(Debug, Clone, Default)]
@@ -265,21 +266,33 @@ pub fn prepare_cables(interior: &PointCloud, ctx: &CableContext, opts: &CableOpt
         return Ok(empty_report(None, raw.len()).into());
     }
     // 1. Density and voxel downsampling.
-    let spacing = if ctx.spacing.is_finite() && ctx.spacing > 0.0 {
-        ctx.spacing
-    } else {
-        let idx = SpatialIndex::new(&raw);
-        prep::measure_spacing(&raw, &idx)
-    };
     // Density probe on a fine working cloud: dense scans (about two dozen points within 5 cm) have
-    // reliable normals and use the normal-based fits; sparse ones the normal-free fits.
+    // reliable normals and use the normal-based fits; sparse ones the normal-free fits. The raw
+    // spacing and the fine cloud (with its index and density) do not depend on each other: side
+    // by side (the k-d tree builds are serial).
     let fine_voxel = opts.voxel.unwrap_or(opts.min_radius / 3.0);
-    let fine = prep::voxel_centroids(&raw, fine_voxel);
-    if fine.len() < 30 {
+    let (spacing, (fine, fine_index, d24)) = rayon::join(
+        || {
+            if ctx.spacing.is_finite() && ctx.spacing > 0.0 {
+                ctx.spacing
+            } else {
+                let idx = SpatialIndex::new(&raw);
+                prep::measure_spacing(&raw, &idx)
+            }
+        },
+        || {
+            let fine = prep::voxel_centroids(&raw, fine_voxel);
+            if fine.len() < 30 {
+                return (fine, None, 0.0);
+            }
+            let fine_index = SpatialIndex::new(&fine);
+            let d24 = prep::kth_neighbour_distance(&fine, &fine_index, 24);
+            (fine, Some(fine_index), d24)
+        },
+    );
+    let Some(fine_index) = fine_index else {
         return Ok(empty_report(None, fine.len()).into());
-    }
-    let fine_index = SpatialIndex::new(&fine);
-    let d24 = prep::kth_neighbour_distance(&fine, &fine_index, 24);
+    };
     let dense = d24 <= 0.05;
     let (voxel, pts, index) = if dense {
         let v = opts
@@ -431,7 +444,7 @@ pub fn prepare_cables(interior: &PointCloud, ctx: &CableContext, opts: &CableOpt
     let q_index = SpatialIndex::new(&q);
     let sk_r: Vec<f64> = sk
         .points
-        .iter()
+        .par_iter()
         .zip(&sk.dirs)
         .map(|(p, d)| {
             let nb = q_index.within(p, h);

@@ -74,9 +74,10 @@ pub fn measure_spacing(points: &[V3], index: &SpatialIndex) -> f64 {
         return 0.0;
     }
     let step = (points.len() / 2000).max(1);
-    let mut d: Vec<f64> = (0..points.len())
-        .step_by(step)
-        .filter_map(|i| index.nearest(&points[i], 2).get(1).map(|n| n.1))
+    let picks: Vec<usize> = (0..points.len()).step_by(step).collect();
+    let mut d: Vec<f64> = picks
+        .par_iter()
+        .filter_map(|&i| index.nearest(&points[i], 2).get(1).map(|n| n.1))
         .filter(|d| *d > 0.0)
         .collect();
     if d.is_empty() {
