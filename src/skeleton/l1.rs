@@ -129,12 +129,20 @@ pub fn l1_medial(
                     let mut den = 0.0;
                     let mut dt = Cov::default();
                     for &j in &nb {
+                        // A neighbour across the sample's direction has weight 0: it adds exact
+                        // zeros to every sum below, so it is skipped before the exponential.
+                        let across = match (q_dirs, has_dir) {
+                            (Some(qd), true) => (dot(qd[j], di).abs().powi(8) - 0.1).max(0.0),
+                            _ => 1.0,
+                        };
+                        if across == 0.0 {
+                            continue;
+                        }
                         let r2 = dist2(xi, q[j]);
                         let r = r2.sqrt().max(1e-3 * h);
                         let mut a = theta(r2, h) / r * inv_density[j];
                         if let (Some(qd), true) = (q_dirs, has_dir) {
-                            let cth = dot(qd[j], di).abs();
-                            a *= (cth.powi(8) - 0.1).max(0.0);
+                            a *= across;
                             dt.add(qd[j], a);
                         }
                         num = add(num, scale(q[j], a));
