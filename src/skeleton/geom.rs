@@ -201,32 +201,49 @@ pub fn fit_circle_geometric(
         let (mut bx, mut by, mut br) = (0.0f64, 0.0, 0.0);
         let inv_clip = 1.0 / clip;
         let mut n = 0usize;
-        for p in pts {
-            let dx = p[0] - c.c[0];
-            let dy = p[1] - c.c[1];
-            let d2 = dx * dx + dy * dy;
-            if d2 <= lo2 || d2 >= hi2 || d2 < 1e-18 {
-                continue;
+        // Per chunk of points: first every point's weight and Jacobian, branch-free (so the square
+        // roots and divisions run two or four at a time), then the sums in point order, over the
+        // points in the band only — the same operations in the same order as one loop.
+        const CH: usize = 32;
+        let mut wt = [0.0f64; CH];
+        let mut jxs = [0.0f64; CH];
+        let mut jys = [0.0f64; CH];
+        let mut es = [0.0f64; CH];
+        let mut ok = [false; CH];
+        for chunk in pts.chunks(CH) {
+            for (k, p) in chunk.iter().enumerate() {
+                let dx = p[0] - c.c[0];
+                let dy = p[1] - c.c[1];
+                let d2 = dx * dx + dy * dy;
+                let d = d2.sqrt();
+                let e = d - c.r;
+                let u = e * inv_clip;
+                let inv_d = 1.0 / d;
+                ok[k] = !(d2 <= lo2 || d2 >= hi2 || d2 < 1e-18) & (u.abs() < 1.0);
+                wt[k] = (1.0 - u * u).powi(2);
+                jxs[k] = -dx * inv_d;
+                jys[k] = -dy * inv_d;
+                es[k] = e;
             }
-            let d = d2.sqrt();
-            let e = d - c.r;
-            let u = e * inv_clip;
-            if u.abs() >= 1.0 {
-                continue;
+            for k in 0..chunk.len() {
+                if !ok[k] {
+                    continue;
+                }
+                let (w, jx, jy, e) = (wt[k], jxs[k], jys[k], es[k]);
+                axx += w * jx * jx;
+                axy += w * jx * jy;
+                ayy += w * jy * jy;
+                bx -= w * jx * e;
+                by -= w * jy * e;
+                if fixed_r.is_none() {
+                    // The radius' rows and column (unused by the centre-only step).
+                    axr -= w * jx;
+                    ayr -= w * jy;
+                    arr += w;
+                    br += w * e;
+                }
+                n += 1;
             }
-            let w = (1.0 - u * u).powi(2);
-            let inv_d = 1.0 / d;
-            let (jx, jy) = (-dx * inv_d, -dy * inv_d);
-            axx += w * jx * jx;
-            axy += w * jx * jy;
-            axr -= w * jx;
-            ayy += w * jy * jy;
-            ayr -= w * jy;
-            arr += w;
-            bx -= w * jx * e;
-            by -= w * jy * e;
-            br += w * e;
-            n += 1;
         }
         let a = [[axx, axy, axr], [axy, ayy, ayr], [axr, ayr, arr]];
         let b = [bx, by, br];
@@ -258,12 +275,17 @@ pub fn fit_circle_geometric(
     }
     let mut ss = 0.0;
     let mut n = 0usize;
-    for p in pts {
-        let (dx, dy) = (p[0] - c.c[0], p[1] - c.c[1]);
-        let e = ((dx * dx + dy * dy).sqrt() - c.r).abs();
-        if e < clip {
-            ss += e * e;
-            n += 1;
+    let mut es = [0.0f64; 32];
+    for chunk in pts.chunks(32) {
+        for (k, p) in chunk.iter().enumerate() {
+            let (dx, dy) = (p[0] - c.c[0], p[1] - c.c[1]);
+            es[k] = ((dx * dx + dy * dy).sqrt() - c.r).abs();
+        }
+        for &e in &es[..chunk.len()] {
+            if e < clip {
+                ss += e * e;
+                n += 1;
+            }
         }
     }
     if n < 3 {
