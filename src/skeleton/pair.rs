@@ -377,7 +377,8 @@ fn window_partner(q: &[[f64; 2]], r: f64, pp: &PairParams, rng: &mut crate::rng:
     let is_a = |c: &Circle| c.c[0].hypot(c.c[1]) <= 0.5 * r + eps && c.r >= 0.5 * r && c.r <= 1.15 * r;
     // The few best A hypotheses (stable order: by cost, then drawn first) are paired with every
     // other hypothesis.
-    let mut a_hyps: Vec<(Circle, Vec<f64>, f64)> = circles.iter().filter(|c| is_a(c)).filter_map(scored).collect();
+    let mut a_hyps: Vec<(Circle, Vec<f64>, f64)> =
+        circles.iter().filter(|c| is_a(c)).filter_map(scored).collect();
     a_hyps.sort_by(|x, y| x.2.total_cmp(&y.2));
     a_hyps.truncate(8);
     let single = a_hyps.first().map_or(f64::INFINITY, |h| h.2);
