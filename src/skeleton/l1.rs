@@ -56,7 +56,22 @@ pub fn l1_medial(
     if q.is_empty() || x0.is_empty() || opts.h.is_nan() || opts.h <= 0.0 {
         return L1Skeleton::default();
     }
-    let q_index = SpatialIndex::new(q);
+    l1_medial_indexed(q, &SpatialIndex::new(q), q_dirs, x0, opts, deadline)
+}
+
+/// [`l1_medial`] with the caller's index of `q` (built by `SpatialIndex::new(q)`), so one index
+/// serves the caller's other queries too.
+pub fn l1_medial_indexed(
+    q: &[V3],
+    q_index: &SpatialIndex,
+    q_dirs: Option<&[V3]>,
+    x0: Vec<V3>,
+    opts: &L1Options,
+    deadline: &Deadline,
+) -> L1Skeleton {
+    if q.is_empty() || x0.is_empty() || opts.h.is_nan() || opts.h <= 0.0 {
+        return L1Skeleton::default();
+    }
     // Density weights (the paper's 1/d_j, so dense and sparse parts pull alike).
     let inv_density: Vec<f64> = q
         .par_iter()

@@ -390,11 +390,12 @@ pub fn prepare_cables(interior: &PointCloud, ctx: &CableContext, opts: &CableOpt
         rs[k]
     };
     let q: Vec<V3> = medial.iter().map(|m| m.p).collect();
-    let nn_m = if q.len() >= 2 {
-        let qi = SpatialIndex::new(&q);
-        prep::measure_spacing(&q, &qi)
-    } else {
-        0.0
+    // One index of the medial points serves their spacing, the L1 contraction and the skeleton
+    // radii below.
+    let q_index = (q.len() >= 2).then(|| SpatialIndex::new(&q));
+    let nn_m = match &q_index {
+        Some(qi) => prep::measure_spacing(&q, qi),
+        None => 0.0,
     };
     let h = if dense {
         (1.2 * r_low).clamp(0.025, 0.06).max(3.0 * voxel)
@@ -413,21 +414,22 @@ pub fn prepare_cables(interior: &PointCloud, ctx: &CableContext, opts: &CableOpt
         rho,
         h,
     };
-    if medial.len() < 5 {
+    let (Some(q_index), true) = (q_index, medial.len() >= 5) else {
         return Ok(CableReport {
             medial_points: medial.len(),
             ..empty_report(Some(params), pts.len())
         }
         .into());
-    }
+    };
     // 3. L1-medial skeleton of the medial points.
     let qd: Vec<V3> = medial.iter().map(|m| m.d).collect();
     let x0: Vec<V3> = prep::voxel_representatives(&q, 0.5 * h)
         .into_iter()
         .map(|i| q[i])
         .collect();
-    let sk = l1::l1_medial(
+    let sk = l1::l1_medial_indexed(
         &q,
+        &q_index,
         Some(&qd),
         x0,
         &l1::L1Options {
@@ -441,7 +443,6 @@ pub fn prepare_cables(interior: &PointCloud, ctx: &CableContext, opts: &CableOpt
     );
     mark("l1");
     opts.deadline.check("cables")?;
-    let q_index = SpatialIndex::new(&q);
     let sk_r: Vec<f64> = sk
         .points
         .par_iter()
