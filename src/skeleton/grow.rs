@@ -272,6 +272,24 @@ fn tangent_within(pts: &[V3], span: f64) -> bool {
     false
 }
 
+/// Puts a stretch grown from the cable's first vertex (in growing order) before it.
+fn prepend(c: &mut Refined, (add, used): (Vec<V3>, usize)) {
+    if !add.is_empty() {
+        c.support += used;
+        let mut v: Vec<V3> = add.into_iter().rev().collect();
+        v.extend_from_slice(&c.pts);
+        c.pts = v;
+    }
+}
+
+/// Puts a stretch grown from the cable's last vertex after it.
+fn append(c: &mut Refined, (add, used): (Vec<V3>, usize)) {
+    if !add.is_empty() {
+        c.support += used;
+        c.pts.extend(add);
+    }
+}
+
 /// Grows every cable at both ends (cable after cable, so a grown stretch is claimed before the next
 /// cable grows). Cables keep their radius; `support` counts the points the new stretches used.
 /// The two ends of one cable are tracked side by side when the second end's start tangent cannot
@@ -290,44 +308,26 @@ pub fn grow(
         let c = &cables[me];
         if c.pts.len() < 2 {
             deadline.check("cables")?;
-            deadline.check("cables")?;
             continue;
         }
         let r = c.radius;
         let run = |path: &[V3]| track(path, r, me, pts, index, &claims, bounds, gp);
         let start_path: Vec<V3> = c.pts.iter().rev().copied().collect();
+        deadline.check("cables")?;
         if tangent_within(&c.pts, 0.2) {
-            deadline.check("cables")?;
-            let ((add0, used0), (add1, used1)) = rayon::join(|| run(&start_path), || run(&c.pts));
+            let (start, end) = rayon::join(|| run(&start_path), || run(&c.pts));
             let c = &mut cables[me];
-            if !add0.is_empty() {
-                c.support += used0;
-                let mut v: Vec<V3> = add0.into_iter().rev().collect();
-                v.extend_from_slice(&c.pts);
-                c.pts = v;
-            }
+            prepend(c, start);
             deadline.check("cables")?;
-            if !add1.is_empty() {
-                c.support += used1;
-                c.pts.extend(add1);
-            }
+            append(c, end);
             continue;
         }
-        deadline.check("cables")?;
-        let (add0, used0) = run(&start_path);
+        let start = run(&start_path);
         let c = &mut cables[me];
-        if !add0.is_empty() {
-            c.support += used0;
-            let mut v: Vec<V3> = add0.into_iter().rev().collect();
-            v.extend_from_slice(&c.pts);
-            c.pts = v;
-        }
+        prepend(c, start);
         deadline.check("cables")?;
-        let (add1, used1) = track(&c.pts, r, me, pts, index, &claims, bounds, gp);
-        if !add1.is_empty() {
-            c.support += used1;
-            c.pts.extend(add1);
-        }
+        let end = track(&c.pts, r, me, pts, index, &claims, bounds, gp);
+        append(c, end);
     }
     Ok(())
 }
