@@ -251,6 +251,15 @@ fn two_clumps_are_no_arc() {
     assert_dense_cases_meet_the_targets(&[(WellKind::Straight, 23, 0.003)]);
 }
 
+/// A well-scanned 0.16 m reflex fillet (cross seed 18 at 1M points, 3 mm noise). Seen from
+/// outside it is a dent in the walls' footprint that the α circle does not enter; the outline's
+/// chord across it left the turn's wall points to no piece, and the corner came out sharp, 6.1 cm
+/// into the chamber. A reflex corner looks for its fillet's points among all wall points.
+#[test]
+fn a_reflex_fillet_behind_the_outline_s_chord_is_found() {
+    assert_dense_cases_meet_the_targets(&[(WellKind::Cross, 18, 0.003)]);
+}
+
 /// The alpha curve of cross seed 19 at 1M points (3 mm noise) levels from its third alpha on and
 /// falls again at the last two, where the outline cuts across a reflex corner; settling at the
 /// curve's global minimum took the last alpha (0.40 m) and the corner's 0.1 m fillet became a

@@ -751,7 +751,7 @@ fn own_share(prims: &[Prim], i: usize) -> f64 {
 /// Corners between long walls: the short pieces between two long lines are replaced by a fillet
 /// arc when the wall points near the lines' intersection leave both lines on the inner side of the
 /// turn (a rounded corner), else by nothing (a sharp corner at the intersection).
-fn corners_pass(prims: Vec<Prim>, l: &[[f64; 2]], tol: f64, max_r: f64) -> Vec<Prim> {
+fn corners_pass(prims: Vec<Prim>, l: &[[f64; 2]], walls: &[[f64; 2]], tol: f64, max_r: f64) -> Vec<Prim> {
     let typical_density = |prims: &[Prim]| {
         let mut dens: Vec<f64> = prims
             .iter()
@@ -874,15 +874,25 @@ fn corners_pass(prims: Vec<Prim>, l: &[[f64; 2]], tol: f64, max_r: f64) -> Vec<P
         let off = (1.5 * tol)
             .max(4.0 * line_sigma(&la, &prims[a].support))
             .max(4.0 * line_sigma(&lb, &prims[b].support));
-        let cand: Vec<[f64; 2]> = std::iter::once(a)
+        let inside_turn = |q: &[f64; 2]| {
+            metrics::dist(*q, corner) <= reach && turn * la.side(*q) > off && turn * lb.side(*q) > off
+        };
+        let mut cand: Vec<[f64; 2]> = std::iter::once(a)
             .chain(shorts.iter().copied())
             .chain(std::iter::once(b))
             .filter(|i| prims[*i].walls > 0)
             .flat_map(|i| prims[i].support.iter().copied())
-            .filter(|q| {
-                metrics::dist(*q, corner) <= reach && turn * la.side(*q) > off && turn * lb.side(*q) > off
-            })
+            .filter(inside_turn)
             .collect();
+        // Seen from outside, a rounded reflex corner is a dent in the walls' footprint that the α
+        // circle does not enter: the outline takes a chord across it, and the wall points of the
+        // turn's middle, farther than the fit band from the chord, support no piece. They are
+        // looked for among all the wall points (1M cross-s18: 0 candidates from the pieces,
+        // a 0.16 m fillet drawn sharp, 6.1 cm off).
+        if turn < 0.0 && cand.len() < 8 {
+            let step = walls.len().div_ceil(MAX_FIT_POINTS).max(1);
+            cand = walls.iter().step_by(step).copied().filter(inside_turn).collect();
+        }
         let s0 = shorts.first().map(|i| prims[*i].s).unwrap_or(prims[b].s);
         let len0: usize = shorts.iter().map(|i| prims[*i].len).sum();
         // Wall points per metre of the thinner of the two walls.
@@ -1167,7 +1177,7 @@ pub(crate) fn vectorize(pts: &Prepared, outline: &[[f64; 2]], opts: &ContourOpti
         merge_collinear(&mut prims, &l, tol);
         curved_to_arcs(&mut prims, &l, opts.max_arc_radius);
         merge_arcs(&mut prims, &l, opts.max_arc_radius);
-        prims = corners_pass(prims, &l, tol, opts.max_arc_radius);
+        prims = corners_pass(prims, &l, &pts.walls, tol, opts.max_arc_radius);
         let mut tries = 0;
         while prims.len() >= 2 && tries < 64 {
             tries += 1;
