@@ -59,9 +59,7 @@ pub fn axis_points(
 }
 
 /// The circle through the origin and two points with a radius in `[r_lo, r_hi]`; `None` when they
-/// are (nearly) collinear or the radius is outside. The radius is `hypot` of the centre (as always),
-/// but only for circles whose squared radius is not clearly outside the range: most sampled pairs
-/// give implausible circles, and `hypot` costs several times the rest.
+/// are (nearly) collinear or the radius is outside ([`radius_in`]).
 fn circle_through_origin(a: [f64; 2], b: [f64; 2], r_lo: f64, r_hi: f64) -> Option<Circle> {
     // |c|² = |c − a|² and |c|² = |c − b|²  ⇒  2 c·a = |a|², 2 c·b = |b|².
     let det = 2.0 * (a[0] * b[1] - a[1] * b[0]);
@@ -72,15 +70,7 @@ fn circle_through_origin(a: [f64; 2], b: [f64; 2], r_lo: f64, r_hi: f64) -> Opti
     let lb = b[0] * b[0] + b[1] * b[1];
     let cx = (la * b[1] - lb * a[1]) / det;
     let cy = (a[0] * lb - b[0] * la) / det;
-    // cx² + cy² is within a few ulps of hypot²: a margin of 1e-9 never rejects a radius in range.
-    let r2 = cx * cx + cy * cy;
-    if r2 < r_lo * r_lo * (1.0 - 1e-9) || r2 > r_hi * r_hi * (1.0 + 1e-9) {
-        return None;
-    }
-    let r = cx.hypot(cy);
-    if r < r_lo || r > r_hi {
-        return None;
-    }
+    let r = radius_in(cx, cy, r_lo, r_hi)?;
     Some(Circle { c: [cx, cy], r })
 }
 

@@ -173,6 +173,25 @@ pub struct Circle {
     pub r: f64,
 }
 
+/// `hypot(x, y)` when it lies in `[r_lo, r_hi]`, else `None`: the radius of a circle whose centre
+/// is `(x, y)` from a point on it. Rejected on the squared radius first (most sampled circles are
+/// implausible, and `hypot` costs several times the rest); x² + y² is within a few ulps of hypot²,
+/// so the margin of 1e-9 never rejects a radius in range.
+pub fn radius_in(x: f64, y: f64, r_lo: f64, r_hi: f64) -> Option<f64> {
+    let r2 = x * x + y * y;
+    if r2 < r_lo * r_lo * (1.0 - 1e-9) || r2 > r_hi * r_hi * (1.0 + 1e-9) {
+        return None;
+    }
+    let r = x.hypot(y);
+    if r < r_lo || r > r_hi {
+        return None;
+    }
+    Some(r)
+}
+
+/// Points per chunk of [`fit_circle_geometric`]'s branch-free passes.
+const FIT_CHUNK: usize = 32;
+
 /// Geometric (orthogonal distance) circle fit by Gauss–Newton with Tukey-style down-weighting of
 /// residuals beyond `clip`, starting from `init`. `fixed_r` keeps the radius fixed (centre-only fit).
 /// Returns the circle and the RMS residual of the points within `clip`, or `None` when the system
@@ -204,13 +223,12 @@ pub fn fit_circle_geometric(
         // Per chunk of points: first every point's weight and Jacobian, branch-free (so the square
         // roots and divisions run two or four at a time), then the sums in point order, over the
         // points in the band only — the same operations in the same order as one loop.
-        const CH: usize = 32;
-        let mut wt = [0.0f64; CH];
-        let mut jxs = [0.0f64; CH];
-        let mut jys = [0.0f64; CH];
-        let mut es = [0.0f64; CH];
-        let mut ok = [false; CH];
-        for chunk in pts.chunks(CH) {
+        let mut wt = [0.0f64; FIT_CHUNK];
+        let mut jxs = [0.0f64; FIT_CHUNK];
+        let mut jys = [0.0f64; FIT_CHUNK];
+        let mut es = [0.0f64; FIT_CHUNK];
+        let mut ok = [false; FIT_CHUNK];
+        for chunk in pts.chunks(FIT_CHUNK) {
             for (k, p) in chunk.iter().enumerate() {
                 let dx = p[0] - c.c[0];
                 let dy = p[1] - c.c[1];
@@ -275,8 +293,8 @@ pub fn fit_circle_geometric(
     }
     let mut ss = 0.0;
     let mut n = 0usize;
-    let mut es = [0.0f64; 32];
-    for chunk in pts.chunks(32) {
+    let mut es = [0.0f64; FIT_CHUNK];
+    for chunk in pts.chunks(FIT_CHUNK) {
         for (k, p) in chunk.iter().enumerate() {
             let (dx, dy) = (p[0] - c.c[0], p[1] - c.c[1]);
             es[k] = ((dx * dx + dy * dy).sqrt() - c.r).abs();

@@ -65,8 +65,7 @@ fn frame(pts: &[V3], k: usize) -> Option<(V3, V3, V3)> {
 }
 
 /// The circle through three points with a radius in `[r_lo, r_hi]`, `None` when they are (nearly)
-/// collinear or the radius is outside (rejected on the squared radius first: `hypot` is costly and
-/// most sampled triples give implausible circles).
+/// collinear or the radius is outside ([`radius_in`]).
 fn circle3(a: [f64; 2], b: [f64; 2], c: [f64; 2], r_lo: f64, r_hi: f64) -> Option<Circle> {
     let (bx, by) = (b[0] - a[0], b[1] - a[1]);
     let (cx, cy) = (c[0] - a[0], c[1] - a[1]);
@@ -78,15 +77,7 @@ fn circle3(a: [f64; 2], b: [f64; 2], c: [f64; 2], r_lo: f64, r_hi: f64) -> Optio
     let lc = cx * cx + cy * cy;
     let ox = (lb * cy - lc * by) / det;
     let oy = (bx * lc - cx * lb) / det;
-    // ox² + oy² is within a few ulps of hypot²: a margin of 1e-9 never rejects a radius in range.
-    let r2 = ox * ox + oy * oy;
-    if r2 < r_lo * r_lo * (1.0 - 1e-9) || r2 > r_hi * r_hi * (1.0 + 1e-9) {
-        return None;
-    }
-    let r = ox.hypot(oy);
-    if r < r_lo || r > r_hi {
-        return None;
-    }
+    let r = radius_in(ox, oy, r_lo, r_hi)?;
     Some(Circle {
         c: [a[0] + ox, a[1] + oy],
         r,
@@ -477,20 +468,29 @@ fn window_partner(q: &[[f64; 2]], r: f64, pp: &PairParams, rng: &mut crate::rng:
 /// radius and the direction of its centre from `a` around the hypothesis `b0`.
 fn fit_tangent(q: &[[f64; 2]], a: &Circle, b0: &Circle, pp: &PairParams, c2: f64) -> Circle {
     let phi0 = (b0.c[1] - a.c[1]).atan2(b0.c[0] - a.c[0]);
-    let make = |rb: f64, phi: f64| Circle {
-        c: [a.c[0] + (a.r + rb) * phi.cos(), a.c[1] + (a.r + rb) * phi.sin()],
+    // The circle of radius `rb` tangent to `a` in the direction (cos, sin).
+    let make = |rb: f64, cs: f64, sn: f64| Circle {
+        c: [a.c[0] + (a.r + rb) * cs, a.c[1] + (a.r + rb) * sn],
         r: rb,
     };
-    let cost = |c: &Circle| -> f64 {
-        q.iter()
-            .map(|p| {
-                let e = norm2d(p[0] - c.c[0], p[1] - c.c[1]) - c.r;
-                (e * e).min(c2)
-            })
-            .sum()
+    // The cost, summed until it reaches `bound` (the terms are non-negative: past it, it can only
+    // lose).
+    let cost = |c: &Circle, bound: f64| -> f64 {
+        let mut k = 0.0;
+        for p in q {
+            let e = norm2d(p[0] - c.c[0], p[1] - c.c[1]) - c.r;
+            k += (e * e).min(c2);
+            if k >= bound {
+                break;
+            }
+        }
+        k
     };
     let mut best = (
-        cost(&make(b0.r.clamp(pp.r_min, pp.r_max), phi0)),
+        cost(
+            &make(b0.r.clamp(pp.r_min, pp.r_max), phi0.cos(), phi0.sin()),
+            f64::INFINITY,
+        ),
         b0.r.clamp(pp.r_min, pp.r_max),
         phi0,
     );
@@ -515,27 +515,14 @@ fn fit_tangent(q: &[[f64; 2]], a: &Circle, b0: &Circle, pp: &PairParams, c2: f64
                 continue;
             }
             for &(phi, cs, sn) in &dirs {
-                // `make(rb, phi)` with the cached cosine and sine.
-                let c = Circle {
-                    c: [a.c[0] + (a.r + rb) * cs, a.c[1] + (a.r + rb) * sn],
-                    r: rb,
-                };
-                // The sum only grows (non-negative terms): stop once it reaches the best.
-                let mut k = 0.0;
-                for p in q {
-                    let e = norm2d(p[0] - c.c[0], p[1] - c.c[1]) - c.r;
-                    k += (e * e).min(c2);
-                    if k >= best.0 {
-                        break;
-                    }
-                }
+                let k = cost(&make(rb, cs, sn), best.0);
                 if k < best.0 {
                     best = (k, rb, phi);
                 }
             }
         }
     }
-    make(best.1, best.2)
+    make(best.1, best.2.cos(), best.2.sin())
 }
 
 #[cfg(test)]
