@@ -234,6 +234,11 @@ impl Extent {
 /// least squares, and the cost stays flat for dense scans.
 const MAX_FIT_POINTS: usize = 12_000;
 
+/// The wall points used for fitting: all of them, or an even thinning to [`MAX_FIT_POINTS`].
+fn fit_points(walls: &[[f64; 2]]) -> impl Iterator<Item = &[f64; 2]> {
+    walls.iter().step_by(walls.len().div_ceil(MAX_FIT_POINTS).max(1))
+}
+
 fn refit(prims: &mut [Prim], l: &[[f64; 2]], walls: &[[f64; 2]], band: f64) {
     let ext: Vec<Extent> = prims.iter().map(|p| Extent::new(p, l)).collect();
     // Bounding boxes grown by the band, to skip far primitives cheaply.
@@ -255,8 +260,7 @@ fn refit(prims: &mut [Prim], l: &[[f64; 2]], walls: &[[f64; 2]], band: f64) {
     for p in prims.iter_mut() {
         p.support.clear();
     }
-    let step = walls.len().div_ceil(MAX_FIT_POINTS).max(1);
-    for q in walls.iter().step_by(step) {
+    for q in fit_points(walls) {
         let mut best = (band, usize::MAX);
         for (i, e) in ext.iter().enumerate() {
             let b = &boxes[i];
@@ -573,13 +577,19 @@ fn arc_coverage(c: &Circle, start: [f64; 2], sweep: f64, pts: &[[f64; 2]]) -> f6
         return 0.0;
     }
     let a0 = sub(start, c.c);
-    let mut bins = [false; COVERAGE_BINS];
-    for q in pts {
+    binned_share(pts.iter().filter_map(|q| {
         let v = sub(*q, c.c);
         let t = (cross(a0, v).atan2(dot(a0, v)) * sweep.signum()).rem_euclid(std::f64::consts::TAU);
-        if t <= span {
-            bins[((t / span * COVERAGE_BINS as f64) as usize).min(COVERAGE_BINS - 1)] = true;
-        }
+        (t <= span).then(|| t / span)
+    }))
+}
+
+/// Share of the [`COVERAGE_BINS`] equal parts of [0, 1] that hold one of the positions `ts` (each
+/// in [0, 1]).
+fn binned_share(ts: impl Iterator<Item = f64>) -> f64 {
+    let mut bins = [false; COVERAGE_BINS];
+    for t in ts {
+        bins[((t * COVERAGE_BINS as f64) as usize).min(COVERAGE_BINS - 1)] = true;
     }
     bins.iter().filter(|b| **b).count() as f64 / COVERAGE_BINS as f64
 }
@@ -890,8 +900,7 @@ fn corners_pass(prims: Vec<Prim>, l: &[[f64; 2]], walls: &[[f64; 2]], tol: f64, 
         // looked for among all the wall points (1M cross-s18: 0 candidates from the pieces,
         // a 0.16 m fillet drawn sharp, 6.1 cm off).
         if turn < 0.0 && cand.len() < 8 {
-            let step = walls.len().div_ceil(MAX_FIT_POINTS).max(1);
-            cand = walls.iter().step_by(step).copied().filter(inside_turn).collect();
+            cand = fit_points(walls).copied().filter(inside_turn).collect();
         }
         let s0 = shorts.first().map(|i| prims[*i].s).unwrap_or(prims[b].s);
         let len0: usize = shorts.iter().map(|i| prims[*i].len).sum();
@@ -981,15 +990,11 @@ fn spread_along(c: &Circle, t1: [f64; 2], t2: [f64; 2], off: f64, pts: &[[f64; 2
     if mid < 1e-6 {
         return 1.0;
     }
-    let mut bins = [false; COVERAGE_BINS];
-    for q in pts {
+    binned_share(pts.iter().filter_map(|q| {
         let v = sub(*q, c.c);
         let t = (cross(a1, v).atan2(dot(a1, v)) * sweep.signum() - end) / mid;
-        if (0.0..=1.0).contains(&t) {
-            bins[((t * COVERAGE_BINS as f64) as usize).min(COVERAGE_BINS - 1)] = true;
-        }
-    }
-    bins.iter().filter(|b| **b).count() as f64 / COVERAGE_BINS as f64
+        (0.0..=1.0).contains(&t).then_some(t)
+    }))
 }
 
 const COVERAGE_BINS: usize = 10;
