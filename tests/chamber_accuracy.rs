@@ -260,6 +260,17 @@ fn a_reflex_fillet_behind_the_outline_s_chord_is_found() {
     assert_dense_cases_meet_the_targets(&[(WellKind::Cross, 18, 0.003)]);
 }
 
+/// A reflex fillet at the end of a wall with brackets on it (tee seed 8 at 1M points, tee seed 13
+/// at 60k). The brackets' clumps pull the wall's line 7 mm off its points, and their spread about
+/// that line (σ 1.1 cm where the wall's noise is 3 mm) set the fillet's band to 4.4 cm: the few
+/// wall points left deep in the turn fitted a nearly sharp corner, 6.4 and 6.1 cm into the chamber.
+/// The band comes from the points' scatter about their own median.
+#[test]
+fn a_bracketed_wall_keeps_its_fillet_band() {
+    assert_dense_cases_meet_the_targets(&[(WellKind::Tee, 8, 0.003)]);
+    assert_seeds_meet_the_targets(WellKind::Tee, &[13]);
+}
+
 /// The alpha curve of cross seed 19 at 1M points (3 mm noise) levels from its third alpha on and
 /// falls again at the last two, where the outline cuts across a reflex corner; settling at the
 /// curve's global minimum took the last alpha (0.40 m) and the corner's 0.1 m fillet became a

@@ -668,6 +668,22 @@ fn rough_len(p: &Prim, l: &[[f64; 2]]) -> f64 {
         .sum()
 }
 
+/// Robust standard deviation of the support's distances from a line about their median: the
+/// noise of a wall, unlike [`line_sigma`] not widened when the line sits off the wall's points
+/// (pulled in by bracket clumps on one side of it).
+fn spread_sigma(line: &Line, pts: &[[f64; 2]]) -> f64 {
+    let mut d: Vec<f64> = pts.iter().map(|p| line.side(*p)).collect();
+    if d.is_empty() {
+        return 0.0;
+    }
+    let k = d.len() / 2;
+    let m = *d.select_nth_unstable_by(k, |a, b| a.total_cmp(b)).1;
+    for x in d.iter_mut() {
+        *x -= m;
+    }
+    1.4826 * mad(&mut d)
+}
+
 /// Robust standard deviation of the support's distances from a line.
 fn line_sigma(line: &Line, pts: &[[f64; 2]]) -> f64 {
     1.4826 * mad(&mut pts.iter().map(|p| line.side(*p)).collect::<Vec<_>>())
@@ -882,8 +898,8 @@ fn corners_pass(prims: Vec<Prim>, l: &[[f64; 2]], walls: &[[f64; 2]], tol: f64, 
         let far_b = metrics::dist(l[(prims[b].s + prims[b].len) % l.len()], corner);
         let reach = (0.9 * far_a.min(far_b)).min(0.8);
         let off = (1.5 * tol)
-            .max(4.0 * line_sigma(&la, &prims[a].support))
-            .max(4.0 * line_sigma(&lb, &prims[b].support));
+            .max(4.0 * spread_sigma(&la, &prims[a].support))
+            .max(4.0 * spread_sigma(&lb, &prims[b].support));
         let inside_turn = |q: &[f64; 2]| {
             metrics::dist(*q, corner) <= reach && turn * la.side(*q) > off && turn * lb.side(*q) > off
         };
@@ -1285,6 +1301,24 @@ mod tests {
             support,
             fillet: false,
         }
+    }
+
+    /// A wall with ±1 mm scatter whose line a one-sided clump (a bracket, 1.5–2.5 cm in front of
+    /// it) pulled 7 mm off its points: the spread about the line is the offset, the spread about
+    /// the points' median is the wall's own.
+    #[test]
+    fn spread_sigma_is_the_scatter_about_the_points_not_the_line() {
+        let wall: Vec<[f64; 2]> = (0..60).map(|k| [k as f64 * 0.02, -0.007 + jitter(k)]).collect();
+        let mut pts = wall.clone();
+        pts.extend((0..20).map(|k| [0.4 + k as f64 * 0.005, 0.008 + 0.0005 * k as f64]));
+        let line = Line {
+            p: [0.0, 0.0],
+            d: [1.0, 0.0],
+        };
+        assert!(line_sigma(&line, &pts) > 0.009, "{}", line_sigma(&line, &pts));
+        let s = spread_sigma(&line, &pts);
+        assert!(s < 0.003, "{s}");
+        assert_eq!(spread_sigma(&line, &[]), 0.0);
     }
 
     #[test]
