@@ -679,7 +679,7 @@ fn complete_prepared(p: Prepared, contour: &[[f64; 2]], segments: &[Segment]) ->
     }
     mark("grow");
     opts.deadline.check("cables")?;
-    let mut keep = join_fragments(keep, opts, h);
+    let mut keep = join_fragments(keep, opts, h, &ctx.contour);
     // Growth and joining can assemble a ladder rail from pieces each too short to be taken for
     // one before: the ladder test again on the final cables.
     drop_ladders(&mut keep, (ctx.ceiling_z - ctx.floor_z).abs());
@@ -756,7 +756,63 @@ fn drop_ladders(cables: &mut Vec<refine::Refined>, height: f64) {
 /// 15° of it, and not offset like an S: cables lying side by side are), the radii agree, and the gap
 /// is at most `4 · max_gap`; gaps up to the skeleton bridge length use the same circular-bend test
 /// as the skeleton join. Greedy by cost, no loops, one partner per end.
-fn join_fragments(cables: Vec<refine::Refined>, opts: &CableOptions, h: f64) -> Vec<refine::Refined> {
+/// Farthest a hidden corner may lie ahead of either end it joins (metres), and the range of its
+/// turn.
+const CORNER_REACH: f64 = 1.5;
+const CORNER_TURN: [f64; 2] = [30.0, 120.0];
+/// Cost of a hidden-corner join per relative radius difference of its two pieces (radians of
+/// end-tangent angle it is worth).
+const CORNER_RADIUS_WEIGHT: f64 = 5.0;
+
+/// Two ends whose straight continuations meet ahead of both: a bend hidden whole, straight to
+/// arc to straight (a cable turning from one arm into another behind the cables in front of it,
+/// 1M tee-s4: two 5 cm cables each seen before and after a 90° turn, 1.4 m apart, their end
+/// tangents 64° and 16° from the chord, which the circular-bend test asks to be nearly equal).
+/// Both tangents nearly horizontal; in plan the rays meet within [`CORNER_REACH`] of both ends, the
+/// turn between them in [`CORNER_TURN`], the corner inside the outline (more than `r` from it;
+/// not checked without an outline), and the ends' heights within 5 cm + 10 % of the way.
+fn hidden_corner(pa: V3, ta: V3, pb: V3, tb: V3, long: f64, r: f64, contour: &[[f64; 2]]) -> bool {
+    if ta[2].abs() > 0.5 || tb[2].abs() > 0.5 || dist(pa, pb) > long {
+        return false;
+    }
+    let (ha, hb) = (ta[0].hypot(ta[1]), tb[0].hypot(tb[1]));
+    let (ua, ub) = ([ta[0] / ha, ta[1] / ha], [tb[0] / hb, tb[1] / hb]);
+    // pa + s·ua = pb + t·ub in plan
+    let det = ub[0] * ua[1] - ua[0] * ub[1];
+    if det.abs() < 0.3 {
+        return false;
+    }
+    let w = [pb[0] - pa[0], pb[1] - pa[1]];
+    let s = (ub[0] * w[1] - ub[1] * w[0]) / det;
+    let t = (ua[0] * w[1] - ua[1] * w[0]) / det;
+    if !(s > 0.0 && t > 0.0 && s <= CORNER_REACH && t <= CORNER_REACH) {
+        return false;
+    }
+    // The corner lies in the chamber, not beyond the wall an end runs into.
+    let corner = [pa[0] + s * ua[0], pa[1] + s * ua[1]];
+    if contour.len() >= 3
+        && !(crate::model::polygon::contains(contour, corner)
+            && crate::model::polygon::boundary_distance(contour, corner) > r)
+    {
+        return false;
+    }
+    let turn = (-(ua[0] * ub[0] + ua[1] * ub[1]))
+        .clamp(-1.0, 1.0)
+        .acos()
+        .to_degrees();
+    if !(CORNER_TURN[0]..=CORNER_TURN[1]).contains(&turn) {
+        return false;
+    }
+    // The ends' heights, not their slopes carried on: a cable sags between its brackets.
+    (pa[2] - pb[2]).abs() <= 0.05 + 0.1 * (s + t)
+}
+
+fn join_fragments(
+    cables: Vec<refine::Refined>,
+    opts: &CableOptions,
+    h: f64,
+    contour: &[[f64; 2]],
+) -> Vec<refine::Refined> {
     let cables = drop_duplicates(cables);
     let n = cables.len();
     if n < 2 {
@@ -820,6 +876,11 @@ fn join_fragments(cables: Vec<refine::Refined>, opts: &CableOptions, h: f64) -> 
                         && (a1 - a2).abs() < 25f64.to_radians();
                     if straight || bend {
                         cands.push((d / long + a1 + a2, a, ea, b, eb));
+                    } else if hidden_corner(pa, ta, pb, tb, long, r_big, contour) {
+                        // Cables side by side turn a hidden corner together: the ends of one are
+                        // told from its neighbour's by their radius as well.
+                        let dr = (ra - rb).abs() / r_big;
+                        cands.push((d / long + a1 + a2 + CORNER_RADIUS_WEIGHT * dr, a, ea, b, eb));
                     }
                 }
             }
@@ -1042,6 +1103,69 @@ mod tests {
         }
     }
 
+    /// A piece along y at `x`, from `y0` to `y1`, at height 0.5.
+    fn piece_y(x: f64, y0: f64, y1: f64, r: f64) -> refine::Refined {
+        let mut p = piece(y0, y1, x, r);
+        for q in p.pts.iter_mut() {
+            *q = [q[1], q[0], q[2]];
+        }
+        p
+    }
+
+    /// Two pieces of one cable seen before and after a 90° turn: one along x ending at x = 1, one
+    /// along y starting 1.2 m up the corner's other leg (end tangents 67° and 23° off the chord:
+    /// no circular bend, a hidden corner).
+    #[test]
+    fn a_hidden_corner_joins_its_two_straight_pieces() {
+        let opts = CableOptions::default();
+        let room = [[-1.0, -1.0], [3.0, -1.0], [3.0, 3.0], [-1.0, 3.0]];
+        let pieces = || vec![piece(0.0, 1.0, 0.0, 0.04), piece_y(1.5, 1.2, 2.5, 0.04)];
+        let out = join_fragments(pieces(), &opts, 0.05, &room);
+        assert_eq!(out.len(), 1);
+        let c = &out[0].pts;
+        let (a, b) = (c[0], c[c.len() - 1]);
+        assert!(dist(a, [0.0, 0.0, 0.5]) < 1e-9 || dist(b, [0.0, 0.0, 0.5]) < 1e-9);
+        assert!(dist(a, [1.5, 2.5, 0.5]) < 1e-9 || dist(b, [1.5, 2.5, 0.5]) < 1e-9);
+        // the corner (1.5, 0) beyond a wall at x = 1.3: two cables
+        let narrow = [[-1.0, -1.0], [1.3, -1.0], [1.3, 3.0], [-1.0, 3.0]];
+        assert_eq!(join_fragments(pieces(), &opts, 0.05, &narrow).len(), 2);
+        // the ends 0.3 m apart in height: two cables
+        let mut high = pieces();
+        for q in high[1].pts.iter_mut() {
+            q[2] += 0.3;
+        }
+        assert_eq!(join_fragments(high, &opts, 0.05, &room).len(), 2);
+    }
+
+    /// Two cables side by side (radii 40 and 47 mm, axes 0.1 m apart) turning a hidden corner
+    /// together: each keeps its own pieces.
+    #[test]
+    fn cables_turning_a_hidden_corner_side_by_side_keep_their_pieces() {
+        let opts = CableOptions::default();
+        let room = [[-1.0, -1.0], [3.0, -1.0], [3.0, 3.0], [-1.0, 3.0]];
+        let out = join_fragments(
+            vec![
+                piece(0.0, 1.0, 0.0, 0.040),
+                piece(0.0, 1.0, 0.1, 0.047),
+                piece_y(1.5, 1.2, 2.5, 0.040),
+                piece_y(1.4, 1.3, 2.5, 0.047),
+            ],
+            &opts,
+            0.05,
+            &room,
+        );
+        assert_eq!(out.len(), 2);
+        for c in &out {
+            let p = c.pts[0];
+            let q = c.pts[c.pts.len() - 1];
+            let (start, end) = if p[0] < q[0] { (p, q) } else { (q, p) };
+            // the one starting at y = 0 ends at x = 1.5, the one at y = 0.1 at x = 1.4
+            let want = if start[1].abs() < 1e-9 { 1.5 } else { 1.4 };
+            assert!((end[0] - want).abs() < 1e-9, "{start:?} -> {end:?}");
+            assert!((c.radius - if want == 1.5 { 0.040 } else { 0.047 }).abs() < 1e-9);
+        }
+    }
+
     #[test]
     fn a_piece_inside_another_cable_is_dropped_whatever_its_radius() {
         // a 45 mm cable over 3 m, a second trace of it (30 mm, 1 cm off its axis) over 1 m, and
@@ -1065,6 +1189,7 @@ mod tests {
                 vec![piece(0.0, a1, 1.0, 0.04), piece(b0, 3.0, 1.0, 0.04)],
                 &opts,
                 0.05,
+                &[],
             );
             assert_eq!(out.len(), 1, "pieces ending at {a1} and starting at {b0}");
             let xs: Vec<f64> = out[0].pts.iter().map(|p| p[0]).collect();
@@ -1077,6 +1202,7 @@ mod tests {
             vec![piece(0.0, 1.55, 1.0, 0.04), piece(1.5, 3.0, 1.08, 0.04)],
             &opts,
             0.05,
+            &[],
         );
         assert_eq!(out.len(), 2);
     }
