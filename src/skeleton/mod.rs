@@ -749,16 +749,9 @@ fn drop_ladders(cables: &mut Vec<refine::Refined>, height: f64) {
     });
 }
 
-/// Second, stricter join on the refined (on-axis) cables: a cable hidden over more than the
-/// skeleton bridge (behind another cable, out of the scanner's view) comes out in collinear pieces.
-/// Pieces that retrace a longer one (a second trace along the same cable) are dropped first. Two
-/// ends are joined when they face each other along a nearly straight chord (each end tangent within
-/// 15° of it, and not offset like an S: cables lying side by side are), the radii agree, and the gap
-/// is at most `4 · max_gap`; gaps up to the skeleton bridge length use the same circular-bend test
-/// as the skeleton join. Greedy by cost, no loops, one partner per end.
-/// Farthest a hidden corner may lie ahead of either end it joins (metres), and the range of its
-/// turn.
+/// Farthest a hidden corner may lie ahead of either end it joins (metres).
 const CORNER_REACH: f64 = 1.5;
+/// Range of a hidden corner's turn (degrees).
 const CORNER_TURN: [f64; 2] = [30.0, 120.0];
 /// Cost of a hidden-corner join per relative radius difference of its two pieces (radians of
 /// end-tangent angle it is worth).
@@ -807,6 +800,15 @@ fn hidden_corner(pa: V3, ta: V3, pb: V3, tb: V3, long: f64, r: f64, contour: &[[
     (pa[2] - pb[2]).abs() <= 0.05 + 0.1 * (s + t)
 }
 
+/// Second, stricter join on the refined (on-axis) cables: a cable hidden over more than the
+/// skeleton bridge (behind another cable, out of the scanner's view) comes out in collinear pieces.
+/// Pieces that retrace a longer one (a second trace along the same cable) are dropped first. Two
+/// ends are joined when they face each other along a nearly straight chord (each end tangent within
+/// 15° of it, and not offset like an S: cables lying side by side are), the radii agree, and the gap
+/// is at most `4 · max_gap`; gaps up to the skeleton bridge length use the same circular-bend test
+/// as the skeleton join, and ends whose straight continuations meet ahead of both a hidden-corner
+/// test ([`hidden_corner`], inside `contour` when it is given). Greedy by cost, no loops, one
+/// partner per end.
 fn join_fragments(
     cables: Vec<refine::Refined>,
     opts: &CableOptions,
