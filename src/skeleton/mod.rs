@@ -761,12 +761,43 @@ const CORNER_RADIUS_WEIGHT: f64 = 5.0;
 /// arc to straight (a cable turning from one arm into another behind the cables in front of it,
 /// 1M tee-s4: two 5 cm cables each seen before and after a 90° turn, 1.4 m apart, their end
 /// tangents 64° and 16° from the chord, which the circular-bend test asks to be nearly equal).
-/// Both tangents nearly horizontal; in plan the rays meet within [`CORNER_REACH`] of both ends, the
-/// turn between them in [`CORNER_TURN`], the corner inside the outline (more than `r` from it;
-/// not checked without an outline), and the ends' heights within 5 cm + 10 % of the way.
+/// The turn between the tangents is in [`CORNER_TURN`], the corner lies within [`CORNER_REACH`]
+/// ahead of both ends and inside the outline (more than `r` from it; not checked without an
+/// outline). Both tangents nearly horizontal: the rays meet in plan, and the ends' heights agree
+/// within 5 cm + 10 % of the way. One of them steep (a cable climbing from the floor, the 60k
+/// demo well straight-s1: seen along the floor and again 1.2 m on, rising): the rays pass within
+/// 5 cm + 5 % of the way of each other in space.
 fn hidden_corner(pa: V3, ta: V3, pb: V3, tb: V3, long: f64, r: f64, contour: &[[f64; 2]]) -> bool {
-    if ta[2].abs() > 0.5 || tb[2].abs() > 0.5 || dist(pa, pb) > long {
+    if dist(pa, pb) > long || (ta[2].abs() > 0.5 && tb[2].abs() > 0.5) {
         return false;
+    }
+    let in_chamber = |c: [f64; 2]| {
+        contour.len() < 3
+            || (crate::model::polygon::contains(contour, c)
+                && crate::model::polygon::boundary_distance(contour, c) > r)
+    };
+    let turn_ok = |cos: f64| {
+        let turn = (-cos).clamp(-1.0, 1.0).acos().to_degrees();
+        (CORNER_TURN[0]..=CORNER_TURN[1]).contains(&turn)
+    };
+    if ta[2].abs() > 0.5 || tb[2].abs() > 0.5 {
+        // One end rises or falls (a cable climbing from the floor to its rack or duct, the turn
+        // hidden): the two rays nearly meet in space, ahead of both.
+        let b = dot(ta, tb);
+        let den = 1.0 - b * b;
+        if den < 0.1 || !turn_ok(b) {
+            return false;
+        }
+        let w = sub(pa, pb);
+        let (d, e) = (dot(ta, w), dot(tb, w));
+        let s = (b * e - d) / den;
+        let t = (e - b * d) / den;
+        if !(s > 0.0 && t > 0.0 && s <= CORNER_REACH && t <= CORNER_REACH) {
+            return false;
+        }
+        let (qa, qb) = (add(pa, scale(ta, s)), add(pb, scale(tb, t)));
+        let mid = scale(add(qa, qb), 0.5);
+        return dist(qa, qb) <= 0.05 + 0.05 * (s + t) && in_chamber([mid[0], mid[1]]);
     }
     let (ha, hb) = (ta[0].hypot(ta[1]), tb[0].hypot(tb[1]));
     let (ua, ub) = ([ta[0] / ha, ta[1] / ha], [tb[0] / hb, tb[1] / hb]);
@@ -782,18 +813,7 @@ fn hidden_corner(pa: V3, ta: V3, pb: V3, tb: V3, long: f64, r: f64, contour: &[[
         return false;
     }
     // The corner lies in the chamber, not beyond the wall an end runs into.
-    let corner = [pa[0] + s * ua[0], pa[1] + s * ua[1]];
-    if contour.len() >= 3
-        && !(crate::model::polygon::contains(contour, corner)
-            && crate::model::polygon::boundary_distance(contour, corner) > r)
-    {
-        return false;
-    }
-    let turn = (-(ua[0] * ub[0] + ua[1] * ub[1]))
-        .clamp(-1.0, 1.0)
-        .acos()
-        .to_degrees();
-    if !(CORNER_TURN[0]..=CORNER_TURN[1]).contains(&turn) {
+    if !in_chamber([pa[0] + s * ua[0], pa[1] + s * ua[1]]) || !turn_ok(ua[0] * ub[0] + ua[1] * ub[1]) {
         return false;
     }
     // The ends' heights, not their slopes carried on: a cable sags between its brackets.
@@ -1137,6 +1157,19 @@ mod tests {
             q[2] += 0.3;
         }
         assert_eq!(join_fragments(high, &opts, 0.05, &room).len(), 2);
+        // a cable seen along the floor and again climbing from 1.1 m above its end: one cable; the
+        // climbing piece 0.3 m to the side of the floor piece's line: two
+        let climb = |y: f64| {
+            let mut p = piece(1.6, 2.5, y, 0.04);
+            for q in p.pts.iter_mut() {
+                *q = [1.5, y, q[0]];
+            }
+            p
+        };
+        let one = join_fragments(vec![piece(0.0, 1.0, 0.0, 0.04), climb(0.0)], &opts, 0.05, &room);
+        assert_eq!(one.len(), 1);
+        let two = join_fragments(vec![piece(0.0, 1.0, 0.0, 0.04), climb(0.3)], &opts, 0.05, &room);
+        assert_eq!(two.len(), 2);
     }
 
     /// Two cables side by side (radii 40 and 47 mm, axes 0.1 m apart) turning a hidden corner
