@@ -107,7 +107,7 @@ impl Claims {
 
 /// Whether a centre is still inside the chamber (more than `margin` from the walls, floor and
 /// ceiling).
-fn inside(p: V3, b: &Bounds, margin: f64) -> bool {
+pub(crate) fn inside(p: V3, b: &Bounds, margin: f64) -> bool {
     if p[2] < b.z_range[0] + margin || p[2] > b.z_range[1] - margin {
         return false;
     }

@@ -771,11 +771,11 @@ fn hidden_corner(pa: V3, ta: V3, pb: V3, tb: V3, long: f64, r: f64, contour: &[[
     if dist(pa, pb) > long || (ta[2].abs() > 0.5 && tb[2].abs() > 0.5) {
         return false;
     }
-    let in_chamber = |c: [f64; 2]| {
-        contour.len() < 3
-            || (crate::model::polygon::contains(contour, c)
-                && crate::model::polygon::boundary_distance(contour, c) > r)
+    let plan = grow::Bounds {
+        contour,
+        z_range: [f64::NEG_INFINITY, f64::INFINITY],
     };
+    let in_chamber = |c: [f64; 2]| grow::inside([c[0], c[1], 0.0], &plan, r);
     let turn_ok = |cos: f64| {
         let turn = (-cos).clamp(-1.0, 1.0).acos().to_degrees();
         (CORNER_TURN[0]..=CORNER_TURN[1]).contains(&turn)
