@@ -26,7 +26,7 @@ fn finite(p: &[f64; 2]) -> bool {
 }
 
 /// The value at quantile `q` of `v` (reorders `v`).
-fn quantile(v: &mut [f64], q: f64) -> f64 {
+pub(crate) fn quantile(v: &mut [f64], q: f64) -> f64 {
     let k = ((v.len() - 1) as f64 * q).round() as usize;
     let (_, x, _) = v.select_nth_unstable_by(k, |a, b| a.total_cmp(b));
     *x

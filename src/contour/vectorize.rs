@@ -676,8 +676,7 @@ fn spread_sigma(line: &Line, pts: &[[f64; 2]]) -> f64 {
     if d.is_empty() {
         return 0.0;
     }
-    let k = d.len() / 2;
-    let m = *d.select_nth_unstable_by(k, |a, b| a.total_cmp(b)).1;
+    let m = super::grid::quantile(&mut d, 0.5);
     for x in d.iter_mut() {
         *x -= m;
     }

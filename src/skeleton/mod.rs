@@ -776,6 +776,7 @@ fn hidden_corner(pa: V3, ta: V3, pb: V3, tb: V3, long: f64, r: f64, contour: &[[
         z_range: [f64::NEG_INFINITY, f64::INFINITY],
     };
     let in_chamber = |c: [f64; 2]| grow::inside([c[0], c[1], 0.0], &plan, r);
+    let ahead = |s: f64, t: f64| s > 0.0 && t > 0.0 && s <= CORNER_REACH && t <= CORNER_REACH;
     let turn_ok = |cos: f64| {
         let turn = (-cos).clamp(-1.0, 1.0).acos().to_degrees();
         (CORNER_TURN[0]..=CORNER_TURN[1]).contains(&turn)
@@ -792,7 +793,7 @@ fn hidden_corner(pa: V3, ta: V3, pb: V3, tb: V3, long: f64, r: f64, contour: &[[
         let (d, e) = (dot(ta, w), dot(tb, w));
         let s = (b * e - d) / den;
         let t = (e - b * d) / den;
-        if !(s > 0.0 && t > 0.0 && s <= CORNER_REACH && t <= CORNER_REACH) {
+        if !ahead(s, t) {
             return false;
         }
         let (qa, qb) = (add(pa, scale(ta, s)), add(pb, scale(tb, t)));
@@ -809,7 +810,7 @@ fn hidden_corner(pa: V3, ta: V3, pb: V3, tb: V3, long: f64, r: f64, contour: &[[
     let w = [pb[0] - pa[0], pb[1] - pa[1]];
     let s = (ub[0] * w[1] - ub[1] * w[0]) / det;
     let t = (ua[0] * w[1] - ua[1] * w[0]) / det;
-    if !(s > 0.0 && t > 0.0 && s <= CORNER_REACH && t <= CORNER_REACH) {
+    if !ahead(s, t) {
         return false;
     }
     // The corner lies in the chamber, not beyond the wall an end runs into.
