@@ -708,9 +708,12 @@ fn complete_prepared(p: Prepared, contour: &[[f64; 2]], segments: &[Segment]) ->
 /// Least rise per length of a ladder member (0.85 ≈ 32° from vertical: ladders in wells lean, and a
 /// trace may run from one rail's foot to the other's head).
 const LADDER_STEEPNESS: f64 = 0.85;
+/// Longest rung of a ladder (metres; cable-chamber ladders are 0.3–0.5 m wide).
+const LADDER_RUNG: f64 = 0.5;
 
 /// A ladder is steep members plus short horizontal rungs between them: drop the steep pieces rising
-/// more than 0.4 of the chamber height and every piece whose both ends touch such a member.
+/// more than 0.4 of the chamber height (also when a rung's length of it is not steep) and every
+/// piece whose both ends touch such a member.
 fn drop_ladders(cables: &mut Vec<refine::Refined>, height: f64) {
     let vertical: Vec<bool> = cables
         .iter()
@@ -720,7 +723,22 @@ fn drop_ladders(cables: &mut Vec<refine::Refined>, height: f64) {
             };
             let dz = (b[2] - a[2]).abs();
             let l = polyline_length(&c.pts);
-            l > 0.0 && dz / l > LADDER_STEEPNESS && (height <= 0.0 || dz > 0.4 * height)
+            if l > 0.0 && dz / l > LADDER_STEEPNESS && (height <= 0.0 || dz > 0.4 * height) {
+                return true;
+            }
+            // A rail traced on into a rung (1M straight-s4: 1.2 m down the rail, 0.3 m along the
+            // lowest rung, 0.8 rise per length as a whole): its steep stretches rise more than 0.4
+            // of the height and the rest is no longer than a rung. A cable climbing to its rack
+            // runs on along the rack.
+            let (mut rise, mut steep) = (0.0, 0.0);
+            for w in c.pts.windows(2) {
+                let (sl, sz) = (dist(w[0], w[1]), (w[1][2] - w[0][2]).abs());
+                if sz > LADDER_STEEPNESS * sl {
+                    rise += sz;
+                    steep += sl;
+                }
+            }
+            height > 0.0 && rise > 0.4 * height && l - steep < LADDER_RUNG
         })
         .collect();
     let near_member = |p: V3| {
@@ -1133,6 +1151,38 @@ mod tests {
             *q = [q[1], q[0], q[2]];
         }
         p
+    }
+
+    /// A polyline through `corners`, vertices every 2 cm, as a refined piece of radius `r`.
+    fn through(corners: &[V3], r: f64) -> refine::Refined {
+        let mut pts = vec![corners[0]];
+        for w in corners.windows(2) {
+            let n = (dist(w[0], w[1]) / 0.02).round().max(1.0) as usize;
+            pts.extend((1..=n).map(|k| add(w[0], scale(sub(w[1], w[0]), k as f64 / n as f64))));
+        }
+        refine::Refined {
+            pts,
+            radius: r,
+            fitted_fraction: 1.0,
+            support: 100,
+        }
+    }
+
+    /// A ladder rail traced down 1.2 m and on along the lowest rung is dropped although it rises
+    /// only 0.8 per length as a whole; a cable climbing as high and running on along its rack is
+    /// kept, and so is a rail with more than a rung's length of it not steep.
+    #[test]
+    fn a_ladder_rail_traced_onto_a_rung_is_dropped() {
+        let rail_and_rung = through(&[[0.0, 0.0, 1.0], [0.0, 0.0, -0.2], [0.3, 0.0, -0.2]], 0.02);
+        let l = polyline_length(&rail_and_rung.pts);
+        assert!(1.2 / l < LADDER_STEEPNESS);
+        let climbing = through(&[[0.5, 0.5, -0.9], [0.5, 0.5, 0.3], [2.0, 0.5, 0.3]], 0.03);
+        let longer_rest = through(&[[1.0, 0.0, 1.0], [1.0, 0.0, -0.2], [1.6, 0.0, -0.2]], 0.02);
+        let mut v = vec![rail_and_rung, climbing.clone(), longer_rest.clone()];
+        drop_ladders(&mut v, 2.0);
+        assert_eq!(v.len(), 2);
+        assert_eq!(v[0].pts, climbing.pts);
+        assert_eq!(v[1].pts, longer_rest.pts);
     }
 
     /// Two pieces of one cable seen before and after a 90° turn: one along x ending at x = 1, one
