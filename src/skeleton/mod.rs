@@ -841,7 +841,8 @@ fn hidden_corner(pa: V3, ta: V3, pb: V3, tb: V3, long: f64, r: f64, contour: &[[
 
 /// Second, stricter join on the refined (on-axis) cables: a cable hidden over more than the
 /// skeleton bridge (behind another cable, out of the scanner's view) comes out in collinear pieces.
-/// Pieces that retrace a longer one (a second trace along the same cable) are dropped first. Two
+/// Pieces that retrace a longer one (a second trace along the same cable) are dropped first, and two
+/// traces of one cable that overlap like an X are cut where they cross ([`cut_crossed_ends`]). Two
 /// ends are joined when they face each other along a nearly straight chord (each end tangent within
 /// 15° of it, and not offset like an S: cables lying side by side are), the radii agree, and the gap
 /// is at most `4 · max_gap`; gaps up to the skeleton bridge length use the same circular-bend test
@@ -854,7 +855,8 @@ fn join_fragments(
     h: f64,
     contour: &[[f64; 2]],
 ) -> Vec<refine::Refined> {
-    let cables = drop_duplicates(cables);
+    let mut cables = drop_duplicates(cables);
+    cut_crossed_ends(&mut cables, opts.min_length);
     let n = cables.len();
     if n < 2 {
         return cables;
@@ -1016,6 +1018,96 @@ fn join_fragments(
     out
 }
 
+/// How far from its end (metres) a piece's axis may cross another's for [`cut_crossed_ends`].
+const CROSSED_END_REACH: f64 = 1.0;
+
+/// Two traces of one cable that overlap like an X: each end veers off the axis (a few cm) where it
+/// ran past the other trace, and the two axes cross on the cable's axis (1M tee-s8: a 2 cm cable in
+/// two pieces, overlapping 1.5 m, 2–4 cm apart there except where they cross). Two distinct cables
+/// cannot do that: their axes stay r1 + r2 apart. When an end stretch (within
+/// [`CROSSED_END_REACH`]) of one piece passes within max(4 mm, R/4) of an end stretch of another of
+/// the same radius, their outward tangents there facing each other within 30°, both are cut at the
+/// crossing, so the coaxial join meets their new ends. Each keeps at least `min_length`.
+fn cut_crossed_ends(cables: &mut [refine::Refined], min_length: f64) {
+    let n = cables.len();
+    for a in 0..n {
+        for b in (a + 1)..n {
+            let (ra, rb) = (cables[a].radius, cables[b].radius);
+            if (ra - rb).abs() > 0.2 * ra.max(rb) + 0.003 {
+                continue;
+            }
+            let tol = (0.25 * ra.min(rb)).max(0.004);
+            let (lo, hi) = cables.split_at_mut(b);
+            let (pa, pb) = (&mut lo[a].pts, &mut hi[0].pts);
+            // every pair of ends: a's last vertices against b's first ones, the pieces turned
+            for flip in 0..4 {
+                if flip & 1 == 1 {
+                    pa.reverse();
+                }
+                if flip & 2 == 2 {
+                    pb.reverse();
+                }
+                let cut = crossing(pa, pb, tol, min_length);
+                if let Some((i, j)) = cut {
+                    // pa ends at the crossing, pb starts at its next vertex after it (not on
+                    // it: the join takes two ends at one point for one piece's)
+                    pa.truncate(i + 1);
+                    pb.drain(..=j);
+                    if pb.len() > 2 && dist(pb[0], pa[i]) < 1e-6 {
+                        pb.remove(0);
+                    }
+                }
+                if flip & 1 == 1 {
+                    pa.reverse();
+                }
+                if flip & 2 == 2 {
+                    pb.reverse();
+                }
+                if cut.is_some() {
+                    break;
+                }
+            }
+        }
+    }
+}
+
+/// Where the axis of `pa` near its last vertex crosses the axis of `pb` near its first (see
+/// [`cut_crossed_ends`]): the vertex of `pa` and the segment of `pb` to cut at.
+fn crossing(pa: &[V3], pb: &[V3], tol: f64, min_length: f64) -> Option<(usize, usize)> {
+    if pa.len() < 4 || pb.len() < 4 {
+        return None;
+    }
+    let arc = |pts: &[V3]| {
+        let mut s = vec![0.0; pts.len()];
+        for i in 1..pts.len() {
+            s[i] = s[i - 1] + dist(pts[i - 1], pts[i]);
+        }
+        s
+    };
+    let (sa, sb) = (arc(pa), arc(pb));
+    let (la, lb) = (sa[sa.len() - 1], sb[sb.len() - 1]);
+    let mut best: Option<(f64, usize, usize)> = None;
+    for i in 0..pa.len() {
+        if la - sa[i] > CROSSED_END_REACH || sa[i] < min_length {
+            continue;
+        }
+        for j in 0..pb.len() - 1 {
+            if sb[j] > CROSSED_END_REACH || lb - sb[j] < min_length {
+                break;
+            }
+            let (d, _) = point_segment(pa[i], pb[j], pb[j + 1]);
+            if d < tol && best.is_none_or(|x| d < x.0) {
+                best = Some((d, i, j));
+            }
+        }
+    }
+    let (_, i, j) = best?;
+    let tangent = |pts: &[V3], k: usize| unit(sub(pts[(k + 2).min(pts.len() - 1)], pts[k.saturating_sub(2)]));
+    // pa runs on past the crossing the way pb comes from: one cable when they agree
+    let (ta, tb) = (tangent(pa, i)?, tangent(pb, j)?);
+    (dot(ta, tb) >= 30f64.to_radians().cos() && la - sa[i] > 0.0 && sb[j] > 0.0).then_some((i, j))
+}
+
 /// Drops a piece when most of it (60 %) lies on a longer piece's axis: within max(1.5 cm, R/2)
 /// when their radii agree, within 0.35 (R1 + R2) when they do not.
 fn drop_duplicates(mut cables: Vec<refine::Refined>) -> Vec<refine::Refined> {
@@ -1166,6 +1258,30 @@ mod tests {
             fitted_fraction: 1.0,
             support: 100,
         }
+    }
+
+    /// Two traces of one 2 cm cable along y = 0 that overlap like an X: the first veers 3 cm off
+    /// over its last 0.4 m, the second comes onto the axis from 4 cm off. They are cut where they
+    /// cross and joined into one cable on the axis. Two touching cables (axes 4 cm apart) whose
+    /// ends overlap the same way keep their pieces.
+    #[test]
+    fn two_traces_of_one_cable_crossing_like_an_x_become_one() {
+        let opts = CableOptions::default();
+        let room = [[-1.0, -1.0], [5.0, -1.0], [5.0, 1.0], [-1.0, 1.0]];
+        let first = through(&[[0.0, 0.0, 0.5], [1.6, 0.0, 0.5], [2.0, 0.03, 0.5]], 0.02);
+        let second = through(&[[1.0, -0.04, 0.5], [1.5, 0.0, 0.5], [3.5, 0.0, 0.5]], 0.02);
+        let out = join_fragments(vec![first.clone(), second.clone()], &opts, 0.05, &room);
+        assert_eq!(out.len(), 1);
+        let c = &out[0].pts;
+        assert!(c.iter().all(|p| p[1].abs() < 0.002), "off the axis: {c:?}");
+        let xs = (c[0][0].min(c[c.len() - 1][0]), c[0][0].max(c[c.len() - 1][0]));
+        assert!(xs.0.abs() < 1e-9 && (xs.1 - 3.5).abs() < 1e-9, "{xs:?}");
+        // side by side: the second cable's axis 4 cm off the first's
+        let mut beside = second;
+        for p in beside.pts.iter_mut() {
+            p[1] -= 0.04;
+        }
+        assert_eq!(join_fragments(vec![first, beside], &opts, 0.05, &room).len(), 2);
     }
 
     /// A ladder rail traced down 1.2 m and on along the lowest rung is dropped although it rises
