@@ -842,7 +842,8 @@ fn hidden_corner(pa: V3, ta: V3, pb: V3, tb: V3, long: f64, r: f64, contour: &[[
 /// Second, stricter join on the refined (on-axis) cables: a cable hidden over more than the
 /// skeleton bridge (behind another cable, out of the scanner's view) comes out in collinear pieces.
 /// Pieces that retrace a longer one (a second trace along the same cable) are dropped first, and two
-/// traces of one cable that overlap like an X are cut where they cross ([`cut_crossed_ends`]). Two
+/// traces of one cable that overlap like an X are cut where they cross ([`cut_crossed_ends`]), and an
+/// end hooked off the axis next to a coaxial end is cut back ([`trim_hooked_ends`]). Two
 /// ends are joined when they face each other along a nearly straight chord (each end tangent within
 /// 15° of it, and not offset like an S: cables lying side by side are), the radii agree, and the gap
 /// is at most `4 · max_gap`; gaps up to the skeleton bridge length use the same circular-bend test
@@ -857,6 +858,7 @@ fn join_fragments(
 ) -> Vec<refine::Refined> {
     let mut cables = drop_duplicates(cables);
     cut_crossed_ends(&mut cables, opts.min_length);
+    trim_hooked_ends(&mut cables);
     let n = cables.len();
     if n < 2 {
         return cables;
@@ -900,15 +902,8 @@ fn join_fragments(
                     let la = sub(w, scale(ta, dot(w, ta)));
                     let lb = sub(scale(w, -1.0), scale(tb, dot(scale(w, -1.0), tb)));
                     let s_shape = norm(la) > 0.03 && norm(lb) > 0.03 && dot(la, lb) < 0.0;
-                    // Two pieces of one cable that meet or overlap a little (a growth stopped at the
-                    // other's axis): only coaxial, facing ends — side-by-side cables are offset.
-                    let facing = dot(ta, scale(tb, -1.0)).clamp(-1.0, 1.0).acos();
                     let r_big = ra.max(rb);
-                    let coaxial = d < 0.15
-                        && facing < 30f64.to_radians()
-                        && norm(la) < 0.5 * r_big
-                        && norm(lb) < 0.5 * r_big;
-                    if coaxial {
+                    if let Some(facing) = coaxial_ends(pa, ta, pb, tb, r_big) {
                         cands.push((d / long + facing, a, ea, b, eb));
                         continue;
                     }
@@ -1016,6 +1011,97 @@ fn join_fragments(
         });
     }
     out
+}
+
+/// Two pieces of one cable that meet or overlap a little (a growth stopped at the other's axis):
+/// ends `pa`, `pb` (outward unit tangents `ta`, `tb`) within 15 cm, facing each other within 30°,
+/// each within R/2 of the other's tangent line (side-by-side cables are offset). The angle between
+/// the facing tangents (radians) when they are.
+fn coaxial_ends(pa: V3, ta: V3, pb: V3, tb: V3, r: f64) -> Option<f64> {
+    let w = sub(pb, pa);
+    let la = sub(w, scale(ta, dot(w, ta)));
+    let lb = sub(scale(w, -1.0), scale(tb, dot(scale(w, -1.0), tb)));
+    let facing = dot(ta, scale(tb, -1.0)).clamp(-1.0, 1.0).acos();
+    (norm(w) < 0.15 && facing < 30f64.to_radians() && norm(la) < 0.5 * r && norm(lb) < 0.5 * r)
+        .then_some(facing)
+}
+
+/// How far back from its end (metres) a hooked end is cut for [`trim_hooked_ends`].
+const HOOK_LENGTH: f64 = 0.12;
+
+/// An end that hooks off the axis over its last centimetres (where it reached a crossing cable,
+/// 1M cross-s6: the last 10 cm of a 35 mm cable's piece veer 5 cm sideways, 7 cm from the next
+/// piece's end) is cut back by [`HOOK_LENGTH`] when that makes it coaxial with an end of another
+/// piece of the same radius ([`coaxial_ends`]) and the cut vertices lie more than R/2 off the
+/// kept end's tangent line; the coaxial join then meets the two ends. Without such a partner a
+/// bending end is a bend and stays.
+fn trim_hooked_ends(cables: &mut [refine::Refined]) {
+    let n = cables.len();
+    // the vertex count to keep when `pts` is cut back at its end `at_start`
+    let cut = |pts: &[V3], at_start: bool| -> Option<usize> {
+        let mut acc = 0.0;
+        let m = pts.len();
+        for k in 1..m {
+            let (p, q) = if at_start {
+                (pts[k - 1], pts[k])
+            } else {
+                (pts[m - k], pts[m - k - 1])
+            };
+            acc += dist(p, q);
+            if acc >= HOOK_LENGTH {
+                return (m - k >= 4).then_some(m - k);
+            }
+        }
+        None
+    };
+    let end = |pts: &[V3], at_start: bool| {
+        let p = if at_start { pts[0] } else { pts[pts.len() - 1] };
+        (p, trace::end_tangent(pts, at_start, 0.2))
+    };
+    for a in 0..n {
+        for ea in [true, false] {
+            let pts = &cables[a].pts;
+            let Some(keep) = cut(pts, ea) else { continue };
+            let kept: &[V3] = if ea {
+                &pts[pts.len() - keep..]
+            } else {
+                &pts[..keep]
+            };
+            let (ka, kt) = end(kept, ea);
+            let (oa, ot) = end(pts, ea);
+            let cut_off: Vec<V3> = if ea {
+                pts[..pts.len() - keep].to_vec()
+            } else {
+                pts[keep..].to_vec()
+            };
+            let hooked = cut_off.iter().any(|q| {
+                let w = sub(*q, ka);
+                norm(sub(w, scale(kt, dot(w, kt)))) > 0.5 * cables[a].radius
+            });
+            if !hooked {
+                continue;
+            }
+            let partner = (0..n).any(|b| {
+                let (ra, rb) = (cables[a].radius, cables[b].radius);
+                b != a
+                    && (ra - rb).abs() <= 0.2 * ra.max(rb) + 0.003
+                    && cables[b].pts.len() >= 2
+                    && [true, false].into_iter().any(|eb| {
+                        let (pb, tb) = end(&cables[b].pts, eb);
+                        let r = ra.max(rb);
+                        coaxial_ends(oa, ot, pb, tb, r).is_none() && coaxial_ends(ka, kt, pb, tb, r).is_some()
+                    })
+            });
+            if partner {
+                let m = cables[a].pts.len();
+                if ea {
+                    cables[a].pts.drain(..m - keep);
+                } else {
+                    cables[a].pts.truncate(keep);
+                }
+            }
+        }
+    }
 }
 
 /// How far from its end (metres) a piece's axis may cross another's for [`cut_crossed_ends`].
@@ -1282,6 +1368,24 @@ mod tests {
             p[1] -= 0.04;
         }
         assert_eq!(join_fragments(vec![first, beside], &opts, 0.05, &room).len(), 2);
+    }
+
+    /// A 35 mm cable's piece whose last 10 cm hook 5 cm sideways where the next piece begins (1M
+    /// cross-s6): cut back, it is coaxial with the next piece and the two join on the axis. Alone,
+    /// the hooked piece keeps its end.
+    #[test]
+    fn a_hooked_end_next_to_a_coaxial_piece_is_cut_back_and_joined() {
+        let opts = CableOptions::default();
+        let room = [[-1.0, -1.0], [4.0, -1.0], [4.0, 1.0], [-1.0, 1.0]];
+        let hooked = through(&[[0.0, 0.0, 0.5], [0.9, 0.0, 0.5], [1.0, 0.05, 0.5]], 0.035);
+        let next = through(&[[0.97, 0.0, 0.5], [2.5, 0.0, 0.5]], 0.035);
+        let out = join_fragments(vec![hooked.clone(), next], &opts, 0.05, &room);
+        assert_eq!(out.len(), 1);
+        let c = &out[0].pts;
+        assert!(c.iter().all(|p| p[1].abs() < 0.002), "off the axis: {c:?}");
+        let alone = join_fragments(vec![hooked.clone()], &opts, 0.05, &room);
+        assert_eq!(alone.len(), 1);
+        assert_eq!(alone[0].pts, hooked.pts);
     }
 
     /// A ladder rail traced down 1.2 m and on along the lowest rung is dropped although it rises
