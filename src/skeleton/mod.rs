@@ -1015,15 +1015,22 @@ fn join_fragments(
 
 /// Two pieces of one cable that meet or overlap a little (a growth stopped at the other's axis):
 /// ends `pa`, `pb` (outward unit tangents `ta`, `tb`) within 15 cm, facing each other within 30°,
-/// each within R/2 of the other's tangent line (side-by-side cables are offset). The angle between
-/// the facing tangents (radians) when they are.
+/// each within R/2 of the other's tangent line (side-by-side cables are offset), or within R when
+/// the ends overlap (1M cross-s4: a 25 mm cable's pieces overlap 8 cm, one end veering 1.6 cm off
+/// the axis). The angle between the facing tangents (radians) when they are.
 fn coaxial_ends(pa: V3, ta: V3, pb: V3, tb: V3, r: f64) -> Option<f64> {
     let w = sub(pb, pa);
     let la = sub(w, scale(ta, dot(w, ta)));
     let lb = sub(scale(w, -1.0), scale(tb, dot(scale(w, -1.0), tb)));
     let facing = dot(ta, scale(tb, -1.0)).clamp(-1.0, 1.0).acos();
-    (norm(w) < 0.15 && facing < 30f64.to_radians() && norm(la) < 0.5 * r && norm(lb) < 0.5 * r)
-        .then_some(facing)
+    // Ends that have run past each other lie on one cable while their axes are within R: two
+    // cables are r1 + r2 apart. Ends with a gap between them may be two cables in line.
+    let lat = if dot(w, ta) < 0.0 && dot(w, tb) > 0.0 {
+        r
+    } else {
+        0.5 * r
+    };
+    (norm(w) < 0.15 && facing < 30f64.to_radians() && norm(la) < lat && norm(lb) < lat).then_some(facing)
 }
 
 /// How far back from its end (metres) a hooked end is cut for [`trim_hooked_ends`].
@@ -1503,6 +1510,19 @@ mod tests {
             let dec = xs.windows(2).all(|w| w[1] < w[0]);
             assert!(inc || dec, "centreline doubles back: {xs:?}");
         }
+        // Overlapping by 5 cm with the axes 3 cm apart (one end veered off): one cable; 5 cm
+        // apart, more than R: two.
+        let off = |dy: f64| {
+            join_fragments(
+                vec![piece(0.0, 1.55, 1.0, 0.04), piece(1.5, 3.0, 1.0 + dy, 0.04)],
+                &opts,
+                0.05,
+                &[],
+            )
+            .len()
+        };
+        assert_eq!(off(0.03), 1);
+        assert_eq!(off(0.05), 2);
         // Side by side (touching pair, axes 8 cm apart), ends overlapping: two cables.
         let out = join_fragments(
             vec![piece(0.0, 1.55, 1.0, 0.04), piece(1.5, 3.0, 1.08, 0.04)],
