@@ -1065,9 +1065,22 @@ fn trim_hooked_ends(cables: &mut [refine::Refined]) {
         let p = if at_start { pts[0] } else { pts[pts.len() - 1] };
         (p, trace::end_tangent(pts, at_start, 0.2))
     };
+    let tip = |pts: &[V3], at_start: bool| if at_start { pts[0] } else { pts[pts.len() - 1] };
     for a in 0..n {
         for ea in [true, false] {
             let pts = &cables[a].pts;
+            // a partner's end lies within the coaxial reach (15 cm) of the end cut back, which is
+            // at most HOOK_LENGTH and one vertex step from the end: a cheap test first
+            let near = (0..n).any(|b| {
+                b != a
+                    && !cables[b].pts.is_empty()
+                    && [true, false]
+                        .into_iter()
+                        .any(|eb| dist(tip(&cables[b].pts, eb), tip(pts, ea)) < 2.0 * (0.15 + HOOK_LENGTH))
+            });
+            if !near {
+                continue;
+            }
             let Some(keep) = cut(pts, ea) else { continue };
             let kept: &[V3] = if ea {
                 &pts[pts.len() - keep..]
@@ -1167,7 +1180,8 @@ fn cut_crossed_ends(cables: &mut [refine::Refined], min_length: f64) {
 /// Where the axis of `pa` near its last vertex crosses the axis of `pb` near its first (see
 /// [`cut_crossed_ends`]): the vertex of `pa` and the segment of `pb` to cut at.
 fn crossing(pa: &[V3], pb: &[V3], tol: f64, min_length: f64) -> Option<(usize, usize)> {
-    if pa.len() < 4 || pb.len() < 4 {
+    // both stretches reach at most CROSSED_END_REACH along their pieces from the two ends
+    if pa.len() < 4 || pb.len() < 4 || dist(pa[pa.len() - 1], pb[0]) > 2.0 * CROSSED_END_REACH + tol {
         return None;
     }
     let arc = |pts: &[V3]| {
