@@ -1,5 +1,8 @@
 //! Writing files so that a reader never sees a partial one: write to a temporary file in the same
-//! directory, flush and sync it, then rename it over the target.
+//! directory, flush and sync it, then rename it over the target. A target that exists and is not
+//! a regular file (`/dev/null`, `/dev/stdout`, a named pipe) is written in place instead: renaming
+//! over it would replace the device or pipe with a regular file (as root, `-o /dev/null` turned
+//! /dev/null into a file every later process wrote to and read from).
 
 use crate::error::{Error, Result};
 use std::io::{BufWriter, Write};
@@ -25,6 +28,9 @@ pub fn write_atomic_file<F>(path: &Path, write: F) -> Result<()>
 where
     F: FnOnce(std::fs::File) -> Result<()>,
 {
+    if is_special(path) {
+        return write(open_special(path)?);
+    }
     let tmp = temp_beside(path)?;
     let handle = tmp.as_file().try_clone().map_err(|e| Error::io(path, e))?;
     write(handle)?;
@@ -32,6 +38,19 @@ where
     tmp.as_file().sync_all().map_err(|e| Error::io(path, e))?;
     tmp.persist(path).map_err(|e| Error::io(path, e.error))?;
     Ok(())
+}
+
+/// True when `path` exists (through symlinks) and is neither a regular file nor a directory: a
+/// character device, a named pipe or a socket, which is written in place.
+fn is_special(path: &Path) -> bool {
+    std::fs::metadata(path).is_ok_and(|m| !m.is_file() && !m.is_dir())
+}
+
+fn open_special(path: &Path) -> Result<std::fs::File> {
+    std::fs::OpenOptions::new()
+        .write(true)
+        .open(path)
+        .map_err(|e| Error::io(path, e))
 }
 
 /// A temporary file in the directory of `path` (so that the rename stays on one file system);
@@ -64,16 +83,28 @@ fn temp_beside(path: &Path) -> Result<tempfile::NamedTempFile> {
 /// crash there leaves the first new file beside the second old one), so give the file that refers
 /// to the others last.
 pub fn write_atomic_all(files: &[(&Path, &[u8])]) -> Result<()> {
+    // special targets (see the module) get their bytes in the second pass, in place
     let mut ready = Vec::with_capacity(files.len());
     for (path, bytes) in files {
+        if is_special(path) {
+            ready.push((None, *path, *bytes));
+            continue;
+        }
         let mut tmp = temp_beside(path)?;
         tmp.write_all(bytes).map_err(|e| Error::io(path, e))?;
         set_final_permissions(tmp.as_file(), path)?;
         tmp.as_file().sync_all().map_err(|e| Error::io(path, e))?;
-        ready.push((tmp, *path));
+        ready.push((Some(tmp), *path, *bytes));
     }
-    for (tmp, path) in ready {
-        tmp.persist(path).map_err(|e| Error::io(path, e.error))?;
+    for (tmp, path, bytes) in ready {
+        match tmp {
+            Some(tmp) => {
+                tmp.persist(path).map_err(|e| Error::io(path, e.error))?;
+            }
+            None => open_special(path)?
+                .write_all(bytes)
+                .map_err(|e| Error::io(path, e))?,
+        }
     }
     Ok(())
 }
@@ -129,6 +160,45 @@ mod tests {
         write_atomic_all(&[(&a, b"new bin"), (&b, b"new json")]).unwrap();
         assert_eq!(std::fs::read(&a).unwrap(), b"new bin");
         assert_eq!(std::fs::read(&b).unwrap(), b"new json");
+    }
+
+    /// A named pipe as the target (as `/dev/null` or `/dev/stdout` would be) is written through,
+    /// not replaced by a regular file.
+    #[cfg(unix)]
+    #[test]
+    fn a_named_pipe_is_written_in_place_not_replaced() {
+        use std::io::Read;
+        use std::os::unix::fs::{FileTypeExt, OpenOptionsExt};
+        let d = tempfile::tempdir().unwrap();
+        let fifo = d.path().join("out.fifo");
+        let made = std::process::Command::new("mkfifo").arg(&fifo).status();
+        if !made.is_ok_and(|s| s.success()) {
+            eprintln!("skipped: mkfifo is not available");
+            return;
+        }
+        for round in 0..2 {
+            // the read end open first, non-blocking (O_NONBLOCK), so the write end opens at once
+            // and a broken writer makes the test fail instead of hang
+            let mut reader = std::fs::OpenOptions::new()
+                .read(true)
+                .custom_flags(0o4000)
+                .open(&fifo)
+                .unwrap();
+            if round == 0 {
+                write_atomic(&fifo, |w| w.write_all(b"through the pipe").map_err(io_err(&fifo))).unwrap();
+            } else {
+                write_atomic_all(&[(&fifo, b"through the pipe")]).unwrap();
+            }
+            let mut got = vec![0u8; 64];
+            let n = reader.read(&mut got).unwrap_or(0);
+            assert_eq!(&got[..n], b"through the pipe");
+            assert!(std::fs::metadata(&fifo).unwrap().file_type().is_fifo());
+        }
+        assert_eq!(
+            std::fs::read_dir(d.path()).unwrap().count(),
+            1,
+            "a temporary was left"
+        );
     }
 
     #[test]
