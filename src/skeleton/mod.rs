@@ -882,7 +882,7 @@ fn join_fragments(
     for a in 0..n {
         for b in (a + 1)..n {
             let (ra, rb) = (cables[a].radius, cables[b].radius);
-            if (ra - rb).abs() > 0.2 * ra.max(rb) + 0.003 {
+            if !radii_agree(ra, rb) {
                 continue;
             }
             for ea in 0..2 {
@@ -1013,6 +1013,12 @@ fn join_fragments(
     out
 }
 
+/// Whether two pieces' radii are close enough for them to be one cable: within 20 % of the larger
+/// plus 3 mm.
+fn radii_agree(ra: f64, rb: f64) -> bool {
+    (ra - rb).abs() <= 0.2 * ra.max(rb) + 0.003
+}
+
 /// Two pieces of one cable that meet or overlap a little (a growth stopped at the other's axis):
 /// ends `pa`, `pb` (outward unit tangents `ta`, `tb`) within 15 cm, facing each other within 30°,
 /// each within R/2 of the other's tangent line (side-by-side cables are offset), or within R when
@@ -1061,11 +1067,8 @@ fn trim_hooked_ends(cables: &mut [refine::Refined]) {
         }
         None
     };
-    let end = |pts: &[V3], at_start: bool| {
-        let p = if at_start { pts[0] } else { pts[pts.len() - 1] };
-        (p, trace::end_tangent(pts, at_start, 0.2))
-    };
     let tip = |pts: &[V3], at_start: bool| if at_start { pts[0] } else { pts[pts.len() - 1] };
+    let end = |pts: &[V3], at_start: bool| (tip(pts, at_start), trace::end_tangent(pts, at_start, 0.2));
     for a in 0..n {
         for ea in [true, false] {
             let pts = &cables[a].pts;
@@ -1089,10 +1092,10 @@ fn trim_hooked_ends(cables: &mut [refine::Refined]) {
             };
             let (ka, kt) = end(kept, ea);
             let (oa, ot) = end(pts, ea);
-            let cut_off: Vec<V3> = if ea {
-                pts[..pts.len() - keep].to_vec()
+            let cut_off: &[V3] = if ea {
+                &pts[..pts.len() - keep]
             } else {
-                pts[keep..].to_vec()
+                &pts[keep..]
             };
             let hooked = cut_off.iter().any(|q| {
                 let w = sub(*q, ka);
@@ -1104,7 +1107,7 @@ fn trim_hooked_ends(cables: &mut [refine::Refined]) {
             let partner = (0..n).any(|b| {
                 let (ra, rb) = (cables[a].radius, cables[b].radius);
                 b != a
-                    && (ra - rb).abs() <= 0.2 * ra.max(rb) + 0.003
+                    && radii_agree(ra, rb)
                     && cables[b].pts.len() >= 2
                     && [true, false].into_iter().any(|eb| {
                         let (pb, tb) = end(&cables[b].pts, eb);
@@ -1139,7 +1142,7 @@ fn cut_crossed_ends(cables: &mut [refine::Refined], min_length: f64) {
     for a in 0..n {
         for b in (a + 1)..n {
             let (ra, rb) = (cables[a].radius, cables[b].radius);
-            if (ra - rb).abs() > 0.2 * ra.max(rb) + 0.003 {
+            if !radii_agree(ra, rb) {
                 continue;
             }
             let tol = (0.25 * ra.min(rb)).max(0.004);
@@ -1209,9 +1212,8 @@ fn crossing(pa: &[V3], pb: &[V3], tol: f64, min_length: f64) -> Option<(usize, u
         }
     }
     let (_, i, j) = best?;
-    let tangent = |pts: &[V3], k: usize| unit(sub(pts[(k + 2).min(pts.len() - 1)], pts[k.saturating_sub(2)]));
     // pa runs on past the crossing the way pb comes from: one cable when they agree
-    let (ta, tb) = (tangent(pa, i)?, tangent(pb, j)?);
+    let (ta, tb) = (refine::central_tangent(pa, i)?, refine::central_tangent(pb, j)?);
     (dot(ta, tb) >= 30f64.to_radians().cos() && la - sa[i] > 0.0 && sb[j] > 0.0).then_some((i, j))
 }
 
@@ -1228,7 +1230,7 @@ fn drop_duplicates(mut cables: Vec<refine::Refined>) -> Vec<refine::Refined> {
         };
         let mut dup = false;
         for k in &kept {
-            let agree = (k.radius - c.radius).abs() <= 0.2 * k.radius.max(c.radius) + 0.003;
+            let agree = radii_agree(k.radius, c.radius);
             // Radii that disagree: still one cable when the axis runs inside the longer one's
             // body (two cables' axes are at least r1 + r2 apart; a touching partner is there, a
             // second trace of an envelope or of a partial arc is well inside).

@@ -95,10 +95,14 @@ fn smooth(pts: &[V3], keep: &[bool], half: usize) -> Vec<V3> {
 }
 
 fn tangent(pts: &[V3], k: usize) -> V3 {
+    central_tangent(pts, k).unwrap_or([1.0, 0.0, 0.0])
+}
+
+/// The unit direction of a polyline at vertex `k`, from two vertices before it to two after (fewer
+/// at the ends); `None` when those coincide.
+pub(super) fn central_tangent(pts: &[V3], k: usize) -> Option<V3> {
     let n = pts.len();
-    let a = pts[k.saturating_sub(2)];
-    let b = pts[(k + 2).min(n - 1)];
-    unit(sub(b, a)).unwrap_or([1.0, 0.0, 0.0])
+    unit(sub(pts[(k + 2).min(n - 1)], pts[k.saturating_sub(2)]))
 }
 
 /// Owner of each surface point: (cable, nearest vertex) when it lies on some cable's tube surface
