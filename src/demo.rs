@@ -173,7 +173,7 @@ fn network(opts: &DemoOptions, progress: &Progress) -> Result<DemoNetwork> {
                 let rec =
                     pipeline::reconstruct_file(&scan, &ReconstructOptions::default(), &Progress::hidden())?;
                 let fit = fit_control_points(&w.control_points, &FitOptions::default())?;
-                let ports = crate::eval::network::match_ports(&w.id, &rec.cables, &w.sample.truth);
+                let ports = crate::eval::network::match_ports(&w.id, &rec, &w.sample.truth);
                 let input = WellInput {
                     id: w.id.clone(),
                     reconstruction: rec,

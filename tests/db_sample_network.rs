@@ -507,7 +507,7 @@ fn sample_network_real_pipeline() {
             let t = &w.sample.truth;
             ends_true += 2 * t.cables.len();
             // pipeline port -> the true port of the cable it lies on (wellbim::eval::network)
-            let m = match_ports(&w.id, &rec.cables, t);
+            let m = match_ports(&w.id, &rec, t);
             ends_found += m.len();
             rename.extend(m);
             seen.insert(w.id.clone(), (rec.cables.clone(), t.clone()));

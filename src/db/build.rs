@@ -2,6 +2,7 @@
 //! cables and their wall ports, all in the project CRS.
 
 use super::assets::{CableAsset, NeckAsset, PortAsset, WellAsset};
+use super::bundle::{follow_bundle, Route};
 use super::geom::{closed, Ring};
 use crate::error::{Error, Result};
 use crate::georef::{Crs, Residual, Transform};
@@ -68,7 +69,7 @@ const EXTRAPOLATION_PER_STRAIGHT: f64 = 3.0;
 const STRAIGHT_TOLERANCE: f64 = 0.05;
 
 /// First crossing of the ray p + t·d (t > 0, plan, d unit) with the closed polygon: t.
-fn ray_to_boundary(poly: &[[f64; 2]], p: [f64; 2], d: [f64; 2]) -> Option<f64> {
+pub(crate) fn ray_to_boundary(poly: &[[f64; 2]], p: [f64; 2], d: [f64; 2]) -> Option<f64> {
     let n = poly.len();
     let mut best: Option<f64> = None;
     for i in 0..n {
@@ -335,6 +336,160 @@ fn shell_faces(
 }
 
 /// Builds the georeferenced records of one well.
+/// A port's position and the unseen length of its cable's continuation to it.
+type PortAt = ([f64; 3], f64);
+
+/// A cable end's port in the scan frame (see [`scan_ports`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ScanPort {
+    /// Index of the cable in the reconstruction.
+    pub cable: usize,
+    /// Index of the end in the cable's `ends` (0: first point, 1: last).
+    pub end: usize,
+    pub position: [f64; 3],
+    /// Outward unit direction.
+    pub direction: [f64; 3],
+    /// Length of the cable's continuation to the port that the scan did not see (m).
+    pub unseen: f64,
+}
+
+/// Plan directions within [`super::bundle::AGREEMENT_DEG`] of each other.
+fn same_heading(a: [f64; 3], b: [f64; 3]) -> bool {
+    let (ha, hb) = (a[0].hypot(a[1]), b[0].hypot(b[1]));
+    ha > 0.0
+        && hb > 0.0
+        && (a[0] * b[0] + a[1] * b[1]) / (ha * hb) >= super::bundle::AGREEMENT_DEG.to_radians().cos()
+}
+
+/// The port id of end `end` of the cable `cable_id`: `CABLE:a` (first end), `CABLE:b` (last).
+pub fn port_name(cable_id: &str, end: usize) -> String {
+    match end {
+        0 => format!("{cable_id}:a"),
+        1 => format!("{cable_id}:b"),
+        k => format!("{cable_id}:{k}"),
+    }
+}
+
+/// Where the cables of a well meet its walls, in the scan frame: a port per cable end that is at a
+/// wall, or whose cable can be continued to one — along the cables it runs with when the scan lost
+/// sight of it ([`super::bundle`]), else straight ([`port_position`]). `contour`: the floor outline
+/// (either orientation).
+pub fn scan_ports(contour: &[[f64; 2]], cables: &[crate::pipeline::types::Cable]) -> Vec<ScanPort> {
+    let mut contour = contour.to_vec();
+    if signed_area(&contour) < 0.0 {
+        contour.reverse();
+    }
+    let usable = |c: &crate::pipeline::types::Cable| {
+        c.centerline.len() >= 2 && c.centerline.iter().flatten().all(|v| v.is_finite())
+    };
+    let usable_end = |e: &crate::pipeline::types::CableEnd| {
+        let dn = norm3(e.direction);
+        dn.is_finite() && dn > 0.0 && e.point.iter().all(|v| v.is_finite())
+    };
+    // the ports each end gives by itself (at the wall, or continued straight to it)
+    let direct: Vec<Vec<Option<PortAt>>> = cables
+        .iter()
+        .map(|c| {
+            c.ends
+                .iter()
+                .enumerate()
+                .map(|(k, e)| {
+                    (usable(c) && usable_end(e))
+                        .then(|| port_position(&contour, &c.centerline, k, e))
+                        .flatten()
+                })
+                .collect()
+        })
+        .collect();
+    // each cable's route through the well to its ports
+    let routes: Vec<Route> = cables
+        .iter()
+        .zip(&direct)
+        .map(|(c, direct)| {
+            // only ports the scan saw the cable reach, or continued from a long straight stretch: a
+            // continuation of a short piece (an S-bend's diagonal) is a guess
+            let port = |k: usize| {
+                direct
+                    .get(k)
+                    .copied()
+                    .flatten()
+                    .filter(|(_, unseen)| {
+                        *unseen <= super::bundle::MAX_GUIDE_UNSEEN
+                            || end_chord(&c.centerline, k, c.ends[k].direction).is_some_and(|d| {
+                                straight_before_end(&c.centerline, k, d) >= super::bundle::MIN_GUIDE_STRAIGHT
+                            })
+                    })
+                    .map(|(p, _)| (p, c.ends[k].direction))
+            };
+            let mut points = c.centerline.clone();
+            let (a, b) = (port(0), port(1));
+            if let Some((p, _)) = a {
+                points.insert(0, p);
+            }
+            if let Some((p, _)) = b {
+                points.push(p);
+            }
+            Route {
+                points,
+                start_port: a.map(|(_, d)| d),
+                end_port: b.map(|(_, d)| d),
+            }
+        })
+        .collect();
+    let mut out = Vec::new();
+    for (ci, c) in cables.iter().enumerate() {
+        if !usable(c) {
+            continue;
+        }
+        for (k, e) in c.ends.iter().enumerate() {
+            if !usable_end(e) {
+                continue;
+            }
+            let mut port = direct[ci][k].map(|(p, unseen)| (p, e.direction, unseen));
+            if k < 2 && boundary_distance(&contour, [e.point[0], e.point[1]]) > PORT_MAX_WALL_DISTANCE {
+                let others: Vec<&Route> = routes
+                    .iter()
+                    .enumerate()
+                    .filter(|(j, r)| *j != ci && r.points.len() >= 2)
+                    .map(|(_, r)| r)
+                    .collect();
+                // Going on straight leads where another cable goes (a bundle splitting at a tee): the end's own continuation (or none, when the straight stretch seen is
+                // too short to continue that far) stands, as it does where the bundle goes on
+                // straight.
+                let straight_is_a_route = cables
+                    .iter()
+                    .zip(&direct)
+                    .enumerate()
+                    .filter(|(j, _)| *j != ci)
+                    .flat_map(|(_, (o, d))| o.ends.iter().zip(d).filter(|(_, p)| p.is_some()))
+                    .any(|(oe, _)| same_heading(oe.direction, e.direction));
+                let followed = (!straight_is_a_route)
+                    .then(|| follow_bundle(&contour, &others, &c.centerline, k, e.point, e.direction))
+                    .flatten()
+                    .filter(|f| !same_heading(f.direction, e.direction));
+                if let Some(f) = followed {
+                    let seen_unseen = if e.unseen.is_finite() {
+                        e.unseen.max(0.0)
+                    } else {
+                        0.0
+                    };
+                    port = Some((f.position, f.direction, seen_unseen + f.length));
+                }
+            }
+            if let Some((position, direction, unseen)) = port {
+                out.push(ScanPort {
+                    cable: ci,
+                    end: k,
+                    position,
+                    direction,
+                    unseen,
+                });
+            }
+        }
+    }
+    out
+}
+
 pub fn georeference(input: &WellInput) -> Result<WellRecord> {
     let r = &input.reconstruction;
     let ch = &r.chamber;
@@ -430,8 +585,6 @@ pub fn georeference(input: &WellInput) -> Result<WellRecord> {
         attrs: input.attrs.clone(),
     };
     let mut cables = Vec::new();
-    let mut ports = Vec::new();
-    let mut port_ends = Vec::new();
     let mut seen = std::collections::HashSet::new();
     for c in &r.cables {
         if !seen.insert(c.id.clone()) {
@@ -440,43 +593,29 @@ pub fn georeference(input: &WellInput) -> Result<WellRecord> {
         if c.centerline.len() < 2 || c.centerline.iter().flatten().any(|v| !v.is_finite()) {
             return Err(bad(format!("cable `{}` has an unusable centreline", c.id)));
         }
-        let cid = format!("{}/{}", input.id, c.id);
         cables.push(CableAsset {
-            id: cid.clone(),
+            id: format!("{}/{}", input.id, c.id),
             well_id: input.id.clone(),
             radius: c.radius * s,
             length: c.length * s,
             centerline: c.centerline.iter().map(|p| t.apply_point(*p)).collect(),
             run_id: None,
         });
-        for (k, e) in c.ends.iter().enumerate() {
-            let dn = (e.direction[0].powi(2) + e.direction[1].powi(2) + e.direction[2].powi(2)).sqrt();
-            if dn.is_nan() || dn <= 0.0 || !dn.is_finite() || e.point.iter().any(|v| !v.is_finite()) {
-                continue;
-            }
-            let Some((position, unseen)) = port_position(&contour, &c.centerline, k, e) else {
-                continue;
-            };
-            ports.push(PortAsset {
-                id: format!(
-                    "{cid}:{}",
-                    if k == 0 {
-                        "a".to_string()
-                    } else if k == 1 {
-                        "b".to_string()
-                    } else {
-                        k.to_string()
-                    }
-                ),
-                well_id: input.id.clone(),
-                cable_id: cid.clone(),
-                position: t.apply_point(position),
-                direction: t.apply_direction(e.direction),
-                radius: c.radius * s,
-                unseen: unseen * s,
-            });
-            port_ends.push((k, e.wall));
-        }
+    }
+    let mut ports = Vec::new();
+    let mut port_ends = Vec::new();
+    for sp in scan_ports(&contour, &r.cables) {
+        let c = &r.cables[sp.cable];
+        ports.push(PortAsset {
+            id: port_name(&format!("{}/{}", input.id, c.id), sp.end),
+            well_id: input.id.clone(),
+            cable_id: format!("{}/{}", input.id, c.id),
+            position: t.apply_point(sp.position),
+            direction: t.apply_direction(sp.direction),
+            radius: c.radius * s,
+            unseen: sp.unseen * s,
+        });
+        port_ends.push((sp.end, c.ends[sp.end].wall));
     }
     Ok(WellRecord {
         well,
@@ -540,5 +679,88 @@ mod tests {
         // the same 3 m after 1.2 m of straight cable is
         let c = cable(0.8, -0.2, 1.0);
         assert!(port_position(&ARM, &c, 1, &b_end(&c)).is_some());
+    }
+
+    fn cable_of(id: &str, pts: &[[f64; 3]], da: [f64; 3], db: [f64; 3]) -> crate::pipeline::types::Cable {
+        let end = |p: [f64; 3], d: [f64; 3]| CableEnd {
+            point: p,
+            wall: None,
+            direction: d,
+            unseen: 0.0,
+        };
+        crate::pipeline::types::Cable {
+            id: id.into(),
+            radius: 0.03,
+            length: 1.0,
+            centerline: pts.to_vec(),
+            ends: vec![end(pts[0], da), end(*pts.last().unwrap(), db)],
+        }
+    }
+
+    fn along(pts: &[[f64; 2]], z: f64) -> Vec<[f64; 3]> {
+        let mut out = vec![[pts[0][0], pts[0][1], z]];
+        for w in pts.windows(2) {
+            let n = ((w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]) / 0.05).ceil() as usize;
+            out.extend((1..=n).map(|i| {
+                let s = i as f64 / n as f64;
+                [
+                    w[0][0] + s * (w[1][0] - w[0][0]),
+                    w[0][1] + s * (w[1][1] - w[0][1]),
+                    z,
+                ]
+            }));
+        }
+        out
+    }
+
+    #[test]
+    fn a_cable_lost_before_a_corner_gets_its_port_where_its_bundle_goes() {
+        // an L: an arm along y (end wall y = -3) turning into one along +x (end wall x = 3)
+        let l = [
+            [-0.5, -3.0],
+            [1.0, -3.0],
+            [1.0, 0.0],
+            [3.0, 0.0],
+            [3.0, 1.5],
+            [-0.5, 1.5],
+        ];
+        let guide = cable_of(
+            "C1",
+            &along(&[[0.5, -3.0], [0.5, 0.5], [1.0, 0.75], [3.0, 0.75]], -0.4),
+            [0.0, -1.0, 0.0],
+            [1.0, 0.0, 0.0],
+        );
+        let lost = cable_of(
+            "C2",
+            &along(&[[0.25, -3.0], [0.25, -0.5]], -0.7),
+            [0.0, -1.0, 0.0],
+            [0.0, 1.0, 0.0],
+        );
+        let ports = scan_ports(&l, &[guide.clone(), lost.clone()]);
+        let b = ports.iter().find(|p| p.cable == 1 && p.end == 1).unwrap();
+        // not straight on into the corner's outer wall (y = 1.5), but round the bend
+        assert!(
+            (b.position[0] - 3.0).abs() < 1e-9 && (b.position[1] - 1.0).abs() < 1e-9,
+            "{b:?}"
+        );
+        assert_eq!(b.direction, [1.0, 0.0, 0.0]);
+        assert!(b.unseen > 3.0, "{b:?}");
+        // the end at the wall stays where it is
+        let a = ports.iter().find(|p| p.cable == 1 && p.end == 0).unwrap();
+        assert_eq!(a.position, lost.centerline[0]);
+        // with a cable seen going on straight to that wall, straight on is a route: kept
+        let straight = cable_of(
+            "C3",
+            &along(&[[0.0, -3.0], [0.0, 1.5]], -0.4),
+            [0.0, -1.0, 0.0],
+            [0.0, 1.0, 0.0],
+        );
+        let ports = scan_ports(&l, &[guide, lost, straight]);
+        let b = ports.iter().find(|p| p.cable == 1 && p.end == 1).unwrap();
+        assert!(
+            (b.position[0] - 0.25).abs() < 1e-9 && (b.position[1] - 1.5).abs() < 1e-9,
+            "{b:?}"
+        );
+        assert_eq!(b.direction, [0.0, 1.0, 0.0]);
     }
 }

@@ -8,13 +8,14 @@
 
 pub mod assets;
 mod build;
+mod bundle;
 pub mod geom;
 mod network;
 pub mod topology;
 
 pub use build::{
-    boundary_distance, centroid, georeference, point_in_polygon, polygon_distance, Georef, WellInput,
-    WellRecord, PORT_MAX_EXTRAPOLATION, PORT_MAX_WALL_DISTANCE,
+    boundary_distance, centroid, georeference, point_in_polygon, polygon_distance, port_name, scan_ports,
+    Georef, ScanPort, WellInput, WellRecord, PORT_MAX_EXTRAPOLATION, PORT_MAX_WALL_DISTANCE,
 };
 pub use network::{LinkRow, Neighbour, PathStep, Trace};
 pub use topology::{chain_runs, find_links, link_id, FoundLink, LinkOptions};

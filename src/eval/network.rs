@@ -6,11 +6,13 @@
 //! [`END_ON_CABLE`] of that cable's centreline, and within [`END_NEAR_WALL_END`] of the true wall
 //! end it heads for (the one its end direction points to along the true cable; a cable the stage
 //! cut short of its wall still marks its duct's place in the cross-section, and its port is
-//! continued to the wall). Ports of pipeline ends that match no true
-//! end are named `?ID`, so every link through them counts as false.
+//! continued to the wall). A port whose end is farther from its wall end (carried along its
+//! bundle round a bend, [`crate::db::scan_ports`]) is identified by its cable and the true wall end
+//! within [`PORT_NEAR_WALL_END`] of the port. Ports that match no true end are named `?ID`, so
+//! every link through them counts as false.
 
 use crate::db::assets::AssetSet;
-use crate::pipeline::types::Cable;
+use crate::pipeline::types::{Cable, Reconstruction};
 use crate::sample::network::NetworkTruth;
 use crate::sample::truth::{Truth, TruthCable};
 use serde::{Deserialize, Serialize};
@@ -21,16 +23,48 @@ pub const END_ON_CABLE: f64 = 0.05;
 /// Largest distance (m) of a pipeline cable end from the true cable's nearer wall end: as far as a
 /// port is continued to its wall ([`crate::db::PORT_MAX_EXTRAPOLATION`]), and a little.
 pub const END_NEAR_WALL_END: f64 = crate::db::PORT_MAX_EXTRAPOLATION + 0.1;
+/// Largest distance (m) of a port from the true wall end it is identified with, when its cable end
+/// is farther than [`END_NEAR_WALL_END`].
+pub const PORT_NEAR_WALL_END: f64 = 0.5;
 
 /// The port id the database gives end `end` (0 or 1) of cable `cable` of well `well`.
 pub fn port_id(well: &str, cable: &str, end: usize) -> String {
     format!("{well}/{cable}:{}", if end == 0 { "a" } else { "b" })
 }
 
-/// Pipeline port id → true port id, for the cables reconstructed in well `well` (scan frame, as
-/// `truth`).
-pub fn match_ports(well: &str, cables: &[Cable], truth: &Truth) -> BTreeMap<String, String> {
-    match_cable_ends(well, cables, &truth.cables)
+/// Pipeline port id → true port id, for the reconstruction `rec` of well `well` (scan frame, as
+/// `truth`): a cable end matched as the module says; and a port its end did not match (the end
+/// lost in the middle of the chamber, the port carried along its bundle to the wall) when the end
+/// lies on a true cable and the port within [`PORT_NEAR_WALL_END`] of that cable's wall end.
+pub fn match_ports(well: &str, rec: &Reconstruction, truth: &Truth) -> BTreeMap<String, String> {
+    let mut out = match_cable_ends(well, &rec.cables, &truth.cables);
+    for sp in crate::db::scan_ports(&rec.chamber.contour, &rec.cables) {
+        let c = &rec.cables[sp.cable];
+        let id = port_id(well, &c.id, sp.end);
+        if out.contains_key(&id) {
+            continue;
+        }
+        let p = c.ends[sp.end].point;
+        let d3 = |a: [f64; 3], b: [f64; 3]| {
+            ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+        };
+        let hit = truth
+            .cables
+            .iter()
+            .filter(|tc| tc.centerline.len() >= 2)
+            .filter(|tc| tc.centerline.iter().any(|q| d3(*q, p) < END_ON_CABLE))
+            .flat_map(|tc| {
+                let n = tc.centerline.len();
+                [(tc, 0, tc.centerline[0]), (tc, 1, tc.centerline[n - 1])]
+            })
+            .map(|(tc, te, w)| (d3(w, sp.position), tc, te))
+            .filter(|x| x.0 <= PORT_NEAR_WALL_END)
+            .min_by(|a, b| a.0.total_cmp(&b.0));
+        if let Some((_, tc, te)) = hit {
+            out.insert(id, port_id(well, &tc.id, te));
+        }
+    }
+    out
 }
 
 fn match_cable_ends(well: &str, cables: &[Cable], truth: &[TruthCable]) -> BTreeMap<String, String> {
