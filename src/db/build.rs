@@ -2,7 +2,7 @@
 //! cables and their wall ports, all in the project CRS.
 
 use super::assets::{CableAsset, NeckAsset, PortAsset, WellAsset};
-use super::bundle::{follow_bundle, Route};
+use super::bundle::{finish_turn, follow_bundle, Route};
 use super::geom::{closed, Ring};
 use crate::error::{Error, Result};
 use crate::georef::{Crs, Residual, Transform};
@@ -453,7 +453,8 @@ pub fn scan_ports(contour: &[[f64; 2]], cables: &[crate::pipeline::types::Cable]
                     .filter(|(j, r)| *j != ci && r.points.len() >= 2)
                     .map(|(_, r)| r)
                     .collect();
-                // Going on straight leads where another cable goes (a bundle splitting at a tee): the end's own continuation (or none, when the straight stretch seen is
+                // Going on straight leads where another cable goes (a bundle splitting at a
+                // tee): the end's own continuation (or none, when the straight stretch seen is
                 // too short to continue that far) stands, as it does where the bundle goes on
                 // straight.
                 let straight_is_a_route = cables
@@ -466,7 +467,28 @@ pub fn scan_ports(contour: &[[f64; 2]], cables: &[crate::pipeline::types::Cable]
                 let followed = (!straight_is_a_route)
                     .then(|| follow_bundle(&contour, &others, &c.centerline, k, e.point, e.direction))
                     .flatten()
-                    .filter(|f| !same_heading(f.direction, e.direction));
+                    .filter(|f| !same_heading(f.direction, e.direction))
+                    .or_else(|| {
+                        // lost in a bend: it finishes the turn into a duct bank's direction
+                        let headings: Vec<[f64; 3]> = others
+                            .iter()
+                            .flat_map(|r| [r.start_port, r.end_port])
+                            .flatten()
+                            .collect();
+                        port.is_none()
+                            .then(|| {
+                                finish_turn(
+                                    &contour,
+                                    &c.centerline,
+                                    k,
+                                    e.point,
+                                    e.direction,
+                                    &headings,
+                                    PORT_EXTRAPOLATION,
+                                )
+                            })
+                            .flatten()
+                    });
                 if let Some(f) = followed {
                     let seen_unseen = if e.unseen.is_finite() {
                         e.unseen.max(0.0)

@@ -231,6 +231,59 @@ pub fn follow_bundle(
         .map(|(_, f)| f)
 }
 
+/// An end whose tangent is at least this far (degrees) from the chord over its last
+/// [`ALONGSIDE`] metres was lost in a bend.
+const IN_A_BEND_DEG: f64 = 20.0;
+/// Largest further turn (degrees) a cable lost in a bend is assumed to make.
+const MAX_FURTHER_TURN_DEG: f64 = 60.0;
+
+/// A cable lost in the middle of a bend (its last stretch curving, so no straight continuation
+/// applies): it finishes its turn into the direction of a duct bank of the well — the nearest of
+/// `headings` (the outward directions of ports other cables were seen to reach) that lies ahead in
+/// the bend's sense within [`MAX_FURTHER_TURN_DEG`] — and runs straight on to the wall, at most
+/// `reach` metres. The turn is taken at once (the bend's remaining radius is not known; a cable
+/// lost mid-bend is near its end).
+pub fn finish_turn(
+    contour: &[[f64; 2]],
+    centerline: &[[f64; 3]],
+    end: usize,
+    point: [f64; 3],
+    direction: [f64; 3],
+    headings: &[[f64; 3]],
+    reach: f64,
+) -> Option<Followed> {
+    let d = unit_plan(direction)?;
+    let stretch = stretch_before_end(centerline, end)?;
+    let (p, q) = (stretch[0], *stretch.last()?);
+    let c = [p[0] - q[0], p[1] - q[1]];
+    let cl = c[0].hypot(c[1]);
+    if cl < 0.5 * ALONGSIDE {
+        return None;
+    }
+    let c = [c[0] / cl, c[1] / cl];
+    let sense = c[0] * d[1] - c[1] * d[0];
+    if (c[0] * d[0] + c[1] * d[1]) > IN_A_BEND_DEG.to_radians().cos() {
+        return None; // straight: not lost in a bend
+    }
+    let (u, _) = headings
+        .iter()
+        .filter_map(|h| unit_plan(*h))
+        .map(|u| {
+            let turn = (d[0] * u[1] - d[1] * u[0]).atan2(d[0] * u[0] + d[1] * u[1]);
+            (u, turn)
+        })
+        .filter(|(_, turn)| {
+            turn.signum() == sense.signum() && turn.abs() <= MAX_FURTHER_TURN_DEG.to_radians()
+        })
+        .min_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))?;
+    let t = super::build::ray_to_boundary(contour, p, u)?;
+    (t <= reach).then(|| Followed {
+        position: [p[0] + t * u[0], p[1] + t * u[1], point[2]],
+        direction: [u[0], u[1], 0.0],
+        length: t,
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -348,5 +401,41 @@ mod tests {
         // a piece too short to say it runs alongside anything
         let short = line(&[[0.25, -0.7], [0.25, -0.5]], -0.7);
         assert!(follow_bundle(&L, &[&guide()], &short, 1, end, [0.0, 1.0, 0.0]).is_none());
+    }
+
+    /// A cable coming down the y arm of [`L`] and lost a quarter of the way round its bend into
+    /// the +x arm (a 0.5 m radius about (1.0, 0.0)), heading 30° off the arm.
+    fn lost_in_the_bend() -> Vec<[f64; 3]> {
+        let mut c = line(&[[0.5, -3.0], [0.5, 0.0]], -0.6);
+        c.extend((1..=6).map(|i| {
+            let a = std::f64::consts::PI - (i as f64 * 10.0).to_radians();
+            [1.0 + 0.5 * a.cos(), 0.5 * a.sin(), -0.6]
+        }));
+        c
+    }
+
+    #[test]
+    fn a_cable_lost_in_a_bend_finishes_its_turn_into_a_duct_bank() {
+        let c = lost_in_the_bend();
+        let p = *c.last().unwrap();
+        let d = [60f64.to_radians().sin(), 60f64.to_radians().cos(), 0.0]; // 60° round from +y
+        let banks = [[1.0, 0.0, 0.0], [0.0, -1.0, 0.0]];
+        let f = finish_turn(&L, &c, 1, p, d, &banks, 2.5).unwrap();
+        assert_eq!(f.direction, [1.0, 0.0, 0.0]);
+        assert!(
+            (f.position[0] - 3.0).abs() < 1e-9 && (f.position[1] - p[1]).abs() < 1e-9,
+            "{f:?}"
+        );
+        assert!((f.length - (3.0 - p[0])).abs() < 1e-9);
+        // no bank ahead in the bend's sense within 60°: no answer (not back, not the other way)
+        assert!(finish_turn(&L, &c, 1, p, d, &[[0.0, -1.0, 0.0], [-1.0, 0.0, 0.0]], 2.5).is_none());
+        assert!(
+            finish_turn(&L, &c, 1, p, d, &[[1.0, 0.0, 0.0]], 1.0).is_none(),
+            "beyond reach"
+        );
+        // a straight end is no bend
+        let s = lost();
+        let e = *s.last().unwrap();
+        assert!(finish_turn(&L, &s, 1, e, [0.0, 1.0, 0.0], &banks, 2.5).is_none());
     }
 }
