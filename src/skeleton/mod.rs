@@ -531,7 +531,7 @@ pub fn prepare_cables(interior: &PointCloud, ctx: &CableContext, opts: &CableOpt
         (c.support as f64) / len >= 10.0 && 4 * inside <= c.support
     };
     keep.retain(hollow);
-    drop_ladders(&mut keep, height);
+    drop_ladders(&mut keep, height, ctx.neck.as_ref());
     mark("filter");
     // 6b. Partners of touching pairs, refined together with every cable (so each point goes to
     // the tube it lies on) and held to the same plausibility tests.
@@ -682,7 +682,7 @@ fn complete_prepared(p: Prepared, contour: &[[f64; 2]], segments: &[Segment]) ->
     let mut keep = join_fragments(keep, opts, h, &ctx.contour);
     // Growth and joining can assemble a ladder rail from pieces each too short to be taken for
     // one before: the ladder test again on the final cables.
-    drop_ladders(&mut keep, (ctx.ceiling_z - ctx.floor_z).abs());
+    drop_ladders(&mut keep, (ctx.ceiling_z - ctx.floor_z).abs(), ctx.neck.as_ref());
     let mut cables: Vec<Cable> = keep.into_iter().map(|c| finish(c, ctx, opts, z_range)).collect();
     cables.sort_by(|a, b| {
         let ka = a.centerline.first().map(|p| (p[0], p[1])).unwrap_or_default();
@@ -711,10 +711,17 @@ const LADDER_STEEPNESS: f64 = 0.85;
 /// Longest rung of a ladder (metres; cable-chamber ladders are 0.3–0.5 m wide).
 const LADDER_RUNG: f64 = 0.5;
 
+/// Plan margin (m) beyond the neck's radius within which a steep stretch counts as under the neck.
+const NECK_MARGIN: f64 = 0.05;
+
 /// A ladder is steep members plus short horizontal rungs between them: drop the steep pieces rising
-/// more than 0.4 of the chamber height (also when a rung's length of it is not steep) and every
-/// piece whose both ends touch such a member.
-fn drop_ladders(cables: &mut Vec<refine::Refined>, height: f64) {
+/// more than 0.4 of the chamber height (also when a rung's length of it is not steep), the pieces
+/// that climb that much under the neck (the entry shaft, where the ladder stands and no cable runs),
+/// and every piece whose both ends touch such a member.
+fn drop_ladders(cables: &mut Vec<refine::Refined>, height: f64, neck: Option<&crate::types::Neck>) {
+    let under_neck = |p: V3| {
+        neck.is_some_and(|n| (p[0] - n.center[0]).hypot(p[1] - n.center[1]) <= n.radius + NECK_MARGIN)
+    };
     let vertical: Vec<bool> = cables
         .iter()
         .map(|c| {
@@ -730,15 +737,20 @@ fn drop_ladders(cables: &mut Vec<refine::Refined>, height: f64) {
             // lowest rung, 0.8 rise per length as a whole): its steep stretches rise more than 0.4
             // of the height and the rest is no longer than a rung. A cable climbing to its rack
             // runs on along the rack.
-            let (mut rise, mut steep) = (0.0, 0.0);
+            // A rail under the neck traced on past its foot, into a bracket on the wall (60k
+            // tee-s5: 1.4 m of rail, then 1 m down to a bracket), is as much a ladder member.
+            let (mut rise, mut steep, mut shaft) = (0.0, 0.0, 0.0);
             for w in c.pts.windows(2) {
                 let (sl, sz) = (dist(w[0], w[1]), (w[1][2] - w[0][2]).abs());
                 if sz > LADDER_STEEPNESS * sl {
                     rise += sz;
                     steep += sl;
+                    if under_neck(w[0]) && under_neck(w[1]) {
+                        shaft += sz;
+                    }
                 }
             }
-            height > 0.0 && rise > 0.4 * height && l - steep < LADDER_RUNG
+            height > 0.0 && (rise > 0.4 * height && l - steep < LADDER_RUNG || shaft > 0.4 * height)
         })
         .collect();
     let near_member = |p: V3| {
@@ -1422,10 +1434,41 @@ mod tests {
         let climbing = through(&[[0.5, 0.5, -0.9], [0.5, 0.5, 0.3], [2.0, 0.5, 0.3]], 0.03);
         let longer_rest = through(&[[1.0, 0.0, 1.0], [1.0, 0.0, -0.2], [1.6, 0.0, -0.2]], 0.02);
         let mut v = vec![rail_and_rung, climbing.clone(), longer_rest.clone()];
-        drop_ladders(&mut v, 2.0);
+        drop_ladders(&mut v, 2.0, None);
         assert_eq!(v.len(), 2);
         assert_eq!(v[0].pts, climbing.pts);
         assert_eq!(v[1].pts, longer_rest.pts);
+    }
+
+    /// A rail under the neck traced on past its foot and down to a bracket on the wall (60k tee-s5:
+    /// 1.4 m of rail, then 1 m more) is a ladder member; the same piece away from the neck, a
+    /// cable dropping from its rack to a duct low in the wall, is not.
+    #[test]
+    fn a_rail_under_the_neck_is_a_ladder_member_whatever_it_runs_on_into() {
+        let neck = crate::types::Neck {
+            center: [0.0, 0.0],
+            radius: 0.35,
+            top_z: 1.5,
+        };
+        let rail_on = |x: f64| {
+            through(
+                &[
+                    [x + 0.2, 0.1, 1.0],
+                    [x + 0.2, 0.1, -0.4],
+                    [x + 0.1, 0.3, -0.6],
+                    [x + 0.2, 0.9, -0.9],
+                ],
+                0.02,
+            )
+        };
+        let mut v = vec![rail_on(0.0), rail_on(2.0)];
+        drop_ladders(&mut v, 2.2, Some(&neck));
+        assert_eq!(v.len(), 1);
+        assert!((v[0].pts[0][0] - 2.2).abs() < 1e-9);
+        // without a known neck both stay (more than a rung's length of each is not steep)
+        let mut v = vec![rail_on(0.0), rail_on(2.0)];
+        drop_ladders(&mut v, 2.2, None);
+        assert_eq!(v.len(), 2);
     }
 
     /// Two pieces of one cable seen before and after a 90° turn: one along x ending at x = 1, one

@@ -201,6 +201,14 @@ fn find(p: &mut [usize], i: usize) -> usize {
     r
 }
 
+/// Smallest bend radius (m) a bridge across a gap may have: cables are laid with bend radii of
+/// ten or more diameters (0.4 m and more in the samples).
+pub const MIN_BRIDGED_BEND: f64 = 0.3;
+/// Radii differing by more than this share of the larger are unlike (for the bend test).
+const UNLIKE_RADII: f64 = 0.2;
+/// Gaps (m) from which the ends' tangents measure the bend's radius well enough for that test.
+const MIN_BEND_GAP: f64 = 0.15;
+
 /// The compatibility cost of bridging end `a` (position, outward tangent, radius) to end `b`, or
 /// `None` when they cannot be one cable.
 #[allow(clippy::too_many_arguments)]
@@ -223,6 +231,16 @@ fn bridge_cost(pa: V3, ta: V3, ra: f64, pb: V3, tb: V3, rb: f64, max_gap: f64, h
     // A smooth (near circular) bend makes equal angles with the chord at both ends.
     let lim = 60f64.to_radians();
     if a1 > lim || a2 > lim || (a1 - a2).abs() > 25f64.to_radians() || turn > 110f64.to_radians() {
+        return None;
+    }
+    // Over a long gap the ends' tangents give the bend's radius: tighter than a cable bends, between
+    // pieces of unlike radii, is something else (a bracket arm reaching to the wall next to where
+    // the cable was lost, a ladder's rail and rung). Of like radii it may be one cable whose end
+    // tangent is off (a sparse scan's hooked end).
+    if d > MIN_BEND_GAP
+        && d < 2.0 * MIN_BRIDGED_BEND * (0.5 * turn).sin()
+        && (ra - rb).abs() > UNLIKE_RADII * ra.max(rb)
+    {
         return None;
     }
     Some(d / max_gap + (a1 + a2) / std::f64::consts::FRAC_PI_2 + 2.0 * (ra - rb).abs() / ra.max(rb))
@@ -401,5 +419,32 @@ mod tests {
             assert!(c.pts.iter().all(|p| (p[1] - y).abs() < 1e-6));
             assert!(c.measured.iter().filter(|m| !**m).count() >= 25);
         }
+    }
+
+    #[test]
+    fn a_bridge_tighter_than_a_cable_bends_is_refused() {
+        // A cable along -x lost at the origin; 0.35 m on, a piece heading +y (90° round): a bend
+        // of 0.25 m radius, as a bracket arm (radius 17 mm) reaching for the wall next to the
+        // cable (28 mm) would make (1M network seed 3 W-009).
+        let ta = [-1.0, 0.0, 0.0];
+        let q = [-0.25, 0.25, 0.0];
+        let tb = [0.0, -1.0, 0.0]; // outward from its end, back towards the cable
+        assert!(bridge_cost([0.0; 3], ta, 0.028, q, tb, 0.017, 0.4, 0.025).is_none());
+        // of like radii it may be one cable with an end tangent off: bridged
+        assert!(bridge_cost([0.0; 3], ta, 0.028, q, tb, 0.025, 0.4, 0.025).is_some());
+        // The same 90° over a 0.57 m chord is a 0.4 m bend (the samples' tightest), and 45° of a
+        // 0.4 m bend over a 0.3 m gap too: bridged.
+        let (r, a) = (0.4, 45f64.to_radians());
+        let q = [-r * a.sin(), r * (1.0 - a.cos()), 0.0];
+        let tb = [a.cos(), -a.sin(), 0.0];
+        assert!(bridge_cost([0.0; 3], ta, 0.028, q, tb, 0.028, 0.4, 0.025).is_some());
+        let q = [-0.4, 0.4, 0.0];
+        assert!(bridge_cost([0.0; 3], ta, 0.028, q, tb_of(90.0), 0.028, 0.6, 0.025).is_some());
+    }
+
+    fn tb_of(deg: f64) -> V3 {
+        // the outward tangent at the far end of a bend of `deg` from -x, turning towards +y
+        let a = deg.to_radians();
+        [a.cos(), -a.sin(), 0.0]
     }
 }
