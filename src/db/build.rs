@@ -70,8 +70,14 @@ const STRAIGHT_TOLERANCE: f64 = 0.05;
 
 /// First crossing of the ray p + t·d (t > 0, plan, d unit) with the closed polygon: t.
 pub(crate) fn ray_to_boundary(poly: &[[f64; 2]], p: [f64; 2], d: [f64; 2]) -> Option<f64> {
+    ray_hit(poly, p, d).map(|(t, _)| t)
+}
+
+/// First crossing of the ray p + t·d (t > 0, plan, d unit) with the closed polygon: t and the
+/// index i of the edge poly[i] → poly[i + 1] it crosses.
+fn ray_hit(poly: &[[f64; 2]], p: [f64; 2], d: [f64; 2]) -> Option<(f64, usize)> {
     let n = poly.len();
-    let mut best: Option<f64> = None;
+    let mut best: Option<(f64, usize)> = None;
     for i in 0..n {
         let (a, b) = (poly[i], poly[(i + 1) % n]);
         let e = [b[0] - a[0], b[1] - a[1]];
@@ -82,8 +88,8 @@ pub(crate) fn ray_to_boundary(poly: &[[f64; 2]], p: [f64; 2], d: [f64; 2]) -> Op
         let w = [a[0] - p[0], a[1] - p[1]];
         let t = (w[0] * e[1] - w[1] * e[0]) / den;
         let s = (w[0] * d[1] - w[1] * d[0]) / den;
-        if t > 1e-9 && (-1e-9..=1.0 + 1e-9).contains(&s) && best.is_none_or(|x| t < x) {
-            best = Some(t);
+        if t > 1e-9 && (-1e-9..=1.0 + 1e-9).contains(&s) && best.is_none_or(|x| t < x.0) {
+            best = Some((t, i));
         }
     }
     best
@@ -154,13 +160,14 @@ fn norm3(v: [f64; 3]) -> f64 {
 /// a wall by the pipeline and no wall is within reach of its continuation), else the continuation's
 /// crossing with the outline within [`PORT_MAX_EXTRAPOLATION`]. None: not a port. With the
 /// position, the length of the cable's continuation to it that the scan did not see (the
-/// pipeline's own extension to the wall plus this continuation).
+/// pipeline's own extension to the wall plus this continuation), and the port's outward direction
+/// (the end's, or the cable's before an S-bend it was lost in, see [`s_bend_direction`]).
 fn port_position(
     contour: &[[f64; 2]],
     centerline: &[[f64; 3]],
     end: usize,
     e: &crate::pipeline::types::CableEnd,
-) -> Option<([f64; 3], f64)> {
+) -> Option<PortAt> {
     let p = e.point;
     let seen_unseen = if e.unseen.is_finite() {
         e.unseen.max(0.0)
@@ -168,7 +175,7 @@ fn port_position(
         0.0
     };
     if boundary_distance(contour, [p[0], p[1]]) <= PORT_MAX_WALL_DISTANCE {
-        return Some((p, seen_unseen));
+        return Some((p, seen_unseen, e.direction));
     }
     let extrapolated = point_in_polygon(contour, [p[0], p[1]])
         .then(|| end_chord(centerline, end, e.direction))
@@ -178,18 +185,86 @@ fn port_position(
             if h < 0.5 {
                 return None; // mostly vertical: not heading for a wall
             }
-            let t = ray_to_boundary(contour, [p[0], p[1]], [d[0] / h, d[1] / h])?;
-            let reach = (EXTRAPOLATION_PER_STRAIGHT * straight_before_end(centerline, end, d))
-                .clamp(PORT_EXTRAPOLATION, PORT_MAX_EXTRAPOLATION);
-            (t <= reach).then(|| {
-                let slope = (d[2] / h).clamp(-0.15, 0.15);
+            let straight = straight_before_end(centerline, end, d);
+            let reach =
+                (EXTRAPOLATION_PER_STRAIGHT * straight).clamp(PORT_EXTRAPOLATION, PORT_MAX_EXTRAPOLATION);
+            let dh = [d[0] / h, d[1] / h];
+            let (t, edge) = ray_hit(contour, [p[0], p[1]], dh)?;
+            let slope = (d[2] / h).clamp(-0.15, 0.15);
+            let port = |u: [f64; 2], t: f64, dir: [f64; 3]| {
                 (
-                    [p[0] + d[0] / h * t, p[1] + d[1] / h * t, p[2] + slope * t],
+                    [p[0] + u[0] * t, p[1] + u[1] * t, p[2] + slope * t],
                     seen_unseen + t * slope.hypot(1.0),
+                    dir,
                 )
-            })
+            };
+            let dir = s_bend_direction(contour, centerline, end, straight, [p[0], p[1]], dh, edge)
+                .map_or(e.direction, |u| [u[0], u[1], 0.0]);
+            (t <= reach).then(|| port(dh, t, dir))
         });
-    extrapolated.or(e.wall.map(|_| (p, seen_unseen)))
+    extrapolated.or(e.wall.map(|_| (p, seen_unseen, e.direction)))
+}
+
+/// The stretch (m of centreline) before a short straight end piece whose direction tells an S-bend.
+const S_BEND_SPAN: f64 = 0.8;
+/// Turns (degrees) between that stretch and the end piece that make an S-bend's diagonal: a lane
+/// change, not a corner.
+const S_BEND_TURN: [f64; 2] = [10.0, 40.0];
+
+/// A cable lost on the diagonal of an S-bend (a lane change: its last straight stretch shorter
+/// than [`super::bundle::MIN_GUIDE_STRAIGHT`], turned 10°–40° from the [`S_BEND_SPAN`] before it)
+/// turns back to its earlier direction before its duct: the earlier direction, when the wall it
+/// leads to is met more squarely than the one the diagonal leads to (ducts leave walls square).
+/// `dh`: the diagonal's plan direction from `p`, meeting the outline's edge `edge`.
+fn s_bend_direction(
+    contour: &[[f64; 2]],
+    centerline: &[[f64; 3]],
+    end: usize,
+    straight: f64,
+    p: [f64; 2],
+    dh: [f64; 2],
+    edge: usize,
+) -> Option<[f64; 2]> {
+    if straight >= super::bundle::MIN_GUIDE_STRAIGHT {
+        return None;
+    }
+    let pts = from_end(centerline, end);
+    // the points at arc length `straight` and `straight + S_BEND_SPAN` back from the end
+    let at = |s_back: f64| -> Option<[f64; 2]> {
+        let mut acc = 0.0;
+        for w in pts.windows(2) {
+            let l = norm3([w[1][0] - w[0][0], w[1][1] - w[0][1], w[1][2] - w[0][2]]);
+            if acc + l >= s_back && l > 0.0 {
+                let f = (s_back - acc) / l;
+                return Some([
+                    w[0][0] + f * (w[1][0] - w[0][0]),
+                    w[0][1] + f * (w[1][1] - w[0][1]),
+                ]);
+            }
+            acc += l;
+        }
+        None
+    };
+    let (a0, a1) = (at(straight)?, at(straight + S_BEND_SPAN)?);
+    let v = [a0[0] - a1[0], a0[1] - a1[1]];
+    let l = v[0].hypot(v[1]);
+    if l < 0.5 * S_BEND_SPAN {
+        return None;
+    }
+    let u = [v[0] / l, v[1] / l];
+    let turn = (u[0] * dh[0] + u[1] * dh[1]).clamp(-1.0, 1.0).acos().to_degrees();
+    if !(S_BEND_TURN[0]..=S_BEND_TURN[1]).contains(&turn) {
+        return None;
+    }
+    let square = |d: [f64; 2], i: usize| {
+        let (a, b) = (contour[i], contour[(i + 1) % contour.len()]);
+        let e = [b[0] - a[0], b[1] - a[1]];
+        let el = e[0].hypot(e[1]).max(1e-12);
+        // |cos| of the angle to the wall's normal
+        (d[0] * e[1] - d[1] * e[0]).abs() / el
+    };
+    let (_, edge0) = ray_hit(contour, p, u)?;
+    (square(u, edge0) > square(dh, edge) + 1e-9).then_some(u)
 }
 const NECK_SEGMENTS: usize = 32;
 
@@ -336,8 +411,8 @@ fn shell_faces(
 }
 
 /// Builds the georeferenced records of one well.
-/// A port's position and the unseen length of its cable's continuation to it.
-type PortAt = ([f64; 3], f64);
+/// A port's position, the unseen length of its cable's continuation to it, its outward direction.
+type PortAt = ([f64; 3], f64, [f64; 3]);
 
 /// A cable end's port in the scan frame (see [`scan_ports`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -413,13 +488,13 @@ pub fn scan_ports(contour: &[[f64; 2]], cables: &[crate::pipeline::types::Cable]
                     .get(k)
                     .copied()
                     .flatten()
-                    .filter(|(_, unseen)| {
+                    .filter(|(_, unseen, _)| {
                         *unseen <= super::bundle::MAX_GUIDE_UNSEEN
                             || end_chord(&c.centerline, k, c.ends[k].direction).is_some_and(|d| {
                                 straight_before_end(&c.centerline, k, d) >= super::bundle::MIN_GUIDE_STRAIGHT
                             })
                     })
-                    .map(|(p, _)| (p, c.ends[k].direction))
+                    .map(|(p, _, d)| (p, d))
             };
             let mut points = c.centerline.clone();
             let (a, b) = (port(0), port(1));
@@ -445,7 +520,7 @@ pub fn scan_ports(contour: &[[f64; 2]], cables: &[crate::pipeline::types::Cable]
             if !usable_end(e) {
                 continue;
             }
-            let mut port = direct[ci][k].map(|(p, unseen)| (p, e.direction, unseen));
+            let mut port = direct[ci][k].map(|(p, unseen, d)| (p, d, unseen));
             if k < 2 && boundary_distance(&contour, [e.point[0], e.point[1]]) > PORT_MAX_WALL_DISTANCE {
                 let others: Vec<&Route> = routes
                     .iter()
@@ -457,13 +532,12 @@ pub fn scan_ports(contour: &[[f64; 2]], cables: &[crate::pipeline::types::Cable]
                 // tee): the end's own continuation (or none, when the straight stretch seen is
                 // too short to continue that far) stands, as it does where the bundle goes on
                 // straight.
-                let straight_is_a_route = cables
+                let straight_is_a_route = direct
                     .iter()
-                    .zip(&direct)
                     .enumerate()
                     .filter(|(j, _)| *j != ci)
-                    .flat_map(|(_, (o, d))| o.ends.iter().zip(d).filter(|(_, p)| p.is_some()))
-                    .any(|(oe, _)| same_heading(oe.direction, e.direction));
+                    .flat_map(|(_, d)| d.iter().flatten())
+                    .any(|(_, _, d)| same_heading(*d, e.direction));
                 let followed = (!straight_is_a_route)
                     .then(|| follow_bundle(&contour, &others, &c.centerline, k, e.point, e.direction))
                     .flatten()
@@ -681,7 +755,7 @@ mod tests {
     fn a_long_straight_cable_is_continued_to_its_far_wall() {
         // 3 m short of the wall after 3 m of straight cable: continued, the 3 m unseen
         let c = cable(0.0, -2.0, 1.0);
-        let (p, unseen) = port_position(&ARM, &c, 1, &b_end(&c)).unwrap();
+        let (p, unseen, _) = port_position(&ARM, &c, 1, &b_end(&c)).unwrap();
         assert!((p[0] - 0.2).abs() < 1e-9 && (p[1] - 4.0).abs() < 1e-9 && (p[2] + 0.5).abs() < 1e-9);
         assert!((unseen - 3.0).abs() < 1e-9, "{unseen}");
         // beyond the longest continuation: no port
@@ -693,7 +767,7 @@ mod tests {
     fn a_short_straight_piece_after_a_bend_is_continued_only_the_usual_reach() {
         // 0.7 m straight after a bend: 2.4 m to the wall is within the usual reach ...
         let c = cable(0.8, 0.9, 1.6);
-        let (p, unseen) = port_position(&ARM, &c, 1, &b_end(&c)).unwrap();
+        let (p, unseen, _) = port_position(&ARM, &c, 1, &b_end(&c)).unwrap();
         assert!((p[1] - 4.0).abs() < 1e-9 && (unseen - 2.4).abs() < 1e-9);
         // ... 3 m is not (it would need 1 m of straight cable seen)
         let c = cable(0.8, 0.3, 1.0);
@@ -701,6 +775,51 @@ mod tests {
         // the same 3 m after 1.2 m of straight cable is
         let c = cable(0.8, -0.2, 1.0);
         assert!(port_position(&ARM, &c, 1, &b_end(&c)).is_some());
+    }
+
+    #[test]
+    fn a_cable_lost_on_an_s_bends_diagonal_enters_its_wall_square() {
+        // along x = -0.3 up the arm to y = 1.5, then a lane change at 25° for 0.45 m, lost there
+        let a = 25f64.to_radians();
+        let mut c: Vec<[f64; 3]> = (0..=40).map(|i| [-0.3, -0.5 + 0.05 * i as f64, -0.5]).collect();
+        c.extend((1..=9).map(|i| {
+            [
+                -0.3 + 0.05 * i as f64 * a.sin(),
+                1.5 + 0.05 * i as f64 * a.cos(),
+                -0.5,
+            ]
+        }));
+        let e = CableEnd {
+            point: *c.last().unwrap(),
+            wall: None,
+            direction: [a.sin(), a.cos(), 0.0],
+            unseen: 0.0,
+        };
+        let (p, unseen, d) = port_position(&ARM, &c, 1, &e).unwrap();
+        // continued along the diagonal to the wall, but facing the wall square, as ducts do
+        assert!((p[1] - 4.0).abs() < 1e-9 && p[0] > e.point[0] + 0.5, "{p:?}");
+        assert!(unseen > 2.0);
+        assert!(
+            d[0].abs() < 5f64.to_radians().sin() && d[1] > 0.99,
+            "within 5° of square: {d:?}"
+        );
+        // a long straight diagonal is no S-bend: its own direction stands
+        let mut c: Vec<[f64; 3]> = (0..=20).map(|i| [-0.6, -2.0 + 0.05 * i as f64, -0.5]).collect();
+        // (up to y = -1, then 1.2 m of diagonal)
+        let start = *c.last().unwrap();
+        c.extend((1..=24).map(|i| {
+            [
+                start[0] + 0.05 * i as f64 * a.sin(),
+                start[1] + 0.05 * i as f64 * a.cos(),
+                -0.5,
+            ]
+        }));
+        let e = CableEnd {
+            point: *c.last().unwrap(),
+            ..e
+        };
+        let (_, _, d) = port_position(&ARM, &c, 1, &e).unwrap();
+        assert_eq!(d, e.direction);
     }
 
     fn cable_of(id: &str, pts: &[[f64; 3]], da: [f64; 3], db: [f64; 3]) -> crate::pipeline::types::Cable {
