@@ -727,6 +727,7 @@ pub fn georeference(input: &WellInput) -> Result<WellRecord> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::db::bundle::tests::{line as along, L};
     use crate::pipeline::types::CableEnd;
 
     /// One arm of a well, 1.4 m wide, its end walls at y = ±4 (CCW).
@@ -838,33 +839,10 @@ mod tests {
         }
     }
 
-    fn along(pts: &[[f64; 2]], z: f64) -> Vec<[f64; 3]> {
-        let mut out = vec![[pts[0][0], pts[0][1], z]];
-        for w in pts.windows(2) {
-            let n = ((w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]) / 0.05).ceil() as usize;
-            out.extend((1..=n).map(|i| {
-                let s = i as f64 / n as f64;
-                [
-                    w[0][0] + s * (w[1][0] - w[0][0]),
-                    w[0][1] + s * (w[1][1] - w[0][1]),
-                    z,
-                ]
-            }));
-        }
-        out
-    }
-
     #[test]
     fn a_cable_lost_before_a_corner_gets_its_port_where_its_bundle_goes() {
         // an L: an arm along y (end wall y = -3) turning into one along +x (end wall x = 3)
-        let l = [
-            [-0.5, -3.0],
-            [1.0, -3.0],
-            [1.0, 0.0],
-            [3.0, 0.0],
-            [3.0, 1.5],
-            [-0.5, 1.5],
-        ];
+        let l = L;
         let guide = cable_of(
             "C1",
             &along(&[[0.5, -3.0], [0.5, 0.5], [1.0, 0.75], [3.0, 0.75]], -0.4),

@@ -285,12 +285,12 @@ pub fn finish_turn(
 }
 
 #[cfg(test)]
-mod tests {
+pub(super) mod tests {
     use super::*;
 
     /// An L-shaped well: an arm along y (x in -0.5…1, its end wall at y = -3) turning into an arm
     /// along +x (y in 0…1.5, its end wall at x = 3); CCW.
-    const L: [[f64; 2]; 6] = [
+    pub(in crate::db) const L: [[f64; 2]; 6] = [
         [-0.5, -3.0],
         [1.0, -3.0],
         [1.0, 0.0],
@@ -299,7 +299,7 @@ mod tests {
         [-0.5, 1.5],
     ];
 
-    fn line(pts: &[[f64; 2]], z: f64) -> Vec<[f64; 3]> {
+    pub(in crate::db) fn line(pts: &[[f64; 2]], z: f64) -> Vec<[f64; 3]> {
         // densified every 5 cm, like a traced centreline
         let mut out = vec![[pts[0][0], pts[0][1], z]];
         for w in pts.windows(2) {
