@@ -96,12 +96,30 @@ fn ray_hit(poly: &[[f64; 2]], p: [f64; 2], d: [f64; 2]) -> Option<(f64, usize)> 
 }
 
 /// The centreline's points starting at its end `end` (0: first, else last).
-fn from_end(centerline: &[[f64; 3]], end: usize) -> Vec<[f64; 3]> {
+pub(super) fn from_end(centerline: &[[f64; 3]], end: usize) -> Vec<[f64; 3]> {
     if end == 0 {
         centerline.to_vec()
     } else {
         centerline.iter().rev().copied().collect()
     }
+}
+
+/// The point at arc length `s` along the polyline `pts` (interpolated); None beyond its end.
+pub(super) fn point_along(pts: &[[f64; 3]], s: f64) -> Option<[f64; 3]> {
+    let mut acc = 0.0;
+    for w in pts.windows(2) {
+        let l = norm3([w[1][0] - w[0][0], w[1][1] - w[0][1], w[1][2] - w[0][2]]);
+        if acc + l >= s && l > 0.0 {
+            let f = (s - acc) / l;
+            return Some([
+                w[0][0] + f * (w[1][0] - w[0][0]),
+                w[0][1] + f * (w[1][1] - w[0][1]),
+                w[0][2] + f * (w[1][2] - w[0][2]),
+            ]);
+        }
+        acc += l;
+    }
+    None
 }
 
 /// The continuation of a cable end into its wall: the direction of the chord over the centreline's
@@ -156,6 +174,16 @@ fn norm3(v: [f64; 3]) -> f64 {
     (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()
 }
 
+/// The length of a cable end's continuation to its wall that the pipeline added unseen
+/// ([`crate::pipeline::types::CableEnd::unseen`]; 0 when not given).
+fn seen_unseen(e: &crate::pipeline::types::CableEnd) -> f64 {
+    if e.unseen.is_finite() {
+        e.unseen.max(0.0)
+    } else {
+        0.0
+    }
+}
+
 /// Where a cable end meets the wall: the end itself when it is near the outline (or attributed to
 /// a wall by the pipeline and no wall is within reach of its continuation), else the continuation's
 /// crossing with the outline within [`PORT_MAX_EXTRAPOLATION`]. None: not a port. With the
@@ -169,11 +197,7 @@ fn port_position(
     e: &crate::pipeline::types::CableEnd,
 ) -> Option<PortAt> {
     let p = e.point;
-    let seen_unseen = if e.unseen.is_finite() {
-        e.unseen.max(0.0)
-    } else {
-        0.0
-    };
+    let seen_unseen = seen_unseen(e);
     if boundary_distance(contour, [p[0], p[1]]) <= PORT_MAX_WALL_DISTANCE {
         return Some((p, seen_unseen, e.direction));
     }
@@ -230,21 +254,7 @@ fn s_bend_direction(
     }
     let pts = from_end(centerline, end);
     // the points at arc length `straight` and `straight + S_BEND_SPAN` back from the end
-    let at = |s_back: f64| -> Option<[f64; 2]> {
-        let mut acc = 0.0;
-        for w in pts.windows(2) {
-            let l = norm3([w[1][0] - w[0][0], w[1][1] - w[0][1], w[1][2] - w[0][2]]);
-            if acc + l >= s_back && l > 0.0 {
-                let f = (s_back - acc) / l;
-                return Some([
-                    w[0][0] + f * (w[1][0] - w[0][0]),
-                    w[0][1] + f * (w[1][1] - w[0][1]),
-                ]);
-            }
-            acc += l;
-        }
-        None
-    };
+    let at = |s_back: f64| point_along(&pts, s_back).map(|q| [q[0], q[1]]);
     let (a0, a1) = (at(straight)?, at(straight + S_BEND_SPAN)?);
     let v = [a0[0] - a1[0], a0[1] - a1[1]];
     let l = v[0].hypot(v[1]);
@@ -410,7 +420,6 @@ fn shell_faces(
     faces
 }
 
-/// Builds the georeferenced records of one well.
 /// A port's position, the unseen length of its cable's continuation to it, its outward direction.
 type PortAt = ([f64; 3], f64, [f64; 3]);
 
@@ -564,12 +573,7 @@ pub fn scan_ports(contour: &[[f64; 2]], cables: &[crate::pipeline::types::Cable]
                             .flatten()
                     });
                 if let Some(f) = followed {
-                    let seen_unseen = if e.unseen.is_finite() {
-                        e.unseen.max(0.0)
-                    } else {
-                        0.0
-                    };
-                    port = Some((f.position, f.direction, seen_unseen + f.length));
+                    port = Some((f.position, f.direction, seen_unseen(e) + f.length));
                 }
             }
             if let Some((position, direction, unseen)) = port {
@@ -586,6 +590,7 @@ pub fn scan_ports(contour: &[[f64; 2]], cables: &[crate::pipeline::types::Cable]
     out
 }
 
+/// Builds the georeferenced records of one well.
 pub fn georeference(input: &WellInput) -> Result<WellRecord> {
     let r = &input.reconstruction;
     let ch = &r.chamber;
@@ -702,10 +707,11 @@ pub fn georeference(input: &WellInput) -> Result<WellRecord> {
     let mut port_ends = Vec::new();
     for sp in scan_ports(&contour, &r.cables) {
         let c = &r.cables[sp.cable];
+        let cable_id = cables[sp.cable].id.clone();
         ports.push(PortAsset {
-            id: port_name(&format!("{}/{}", input.id, c.id), sp.end),
+            id: port_name(&cable_id, sp.end),
             well_id: input.id.clone(),
-            cable_id: format!("{}/{}", input.id, c.id),
+            cable_id,
             position: t.apply_point(sp.position),
             direction: t.apply_direction(sp.direction),
             radius: c.radius * s,

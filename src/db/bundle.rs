@@ -14,7 +14,8 @@
 //! cables going on and turning off) and the lost cable could have taken either way, the caller keeps
 //! the straight continuation.
 
-use super::build::{boundary_distance, seg_dist};
+use super::build::{boundary_distance, from_end, point_along};
+use crate::skeleton::geom::dist as dist3;
 
 /// Largest plan distance (m) between the lost end and a neighbour's path: cables on one rack lie
 /// within a few diameters of each other.
@@ -67,17 +68,6 @@ fn unit_plan(d: [f64; 3]) -> Option<[f64; 2]> {
     (h > 0.5 * (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt() && h > 1e-12).then(|| [d[0] / h, d[1] / h])
 }
 
-fn dist3(a: [f64; 3], b: [f64; 3]) -> f64 {
-    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
-}
-
-/// Plan distance from `q` to the route polyline.
-fn route_distance(pts: &[[f64; 3]], q: [f64; 2]) -> f64 {
-    pts.windows(2)
-        .map(|w| seg_dist(plan(w[0]), plan(w[1]), q))
-        .fold(f64::INFINITY, f64::min)
-}
-
 /// The foot of `q` on the route: (segment index, parameter on it, plan distance).
 fn foot(pts: &[[f64; 3]], q: [f64; 2]) -> Option<(usize, f64, f64)> {
     let mut best: Option<(usize, f64, f64)> = None;
@@ -100,30 +90,13 @@ fn foot(pts: &[[f64; 3]], q: [f64; 2]) -> Option<(usize, f64, f64)> {
 /// Plan points of the centreline back from its end `end` (0: first) at arc lengths 0, ¼·ALONGSIDE,
 /// … ALONGSIDE; None when the centreline is shorter than half of ALONGSIDE.
 fn stretch_before_end(centerline: &[[f64; 3]], end: usize) -> Option<Vec<[f64; 2]>> {
-    let pts: Vec<[f64; 3]> = if end == 0 {
-        centerline.to_vec()
-    } else {
-        centerline.iter().rev().copied().collect()
-    };
-    let mut out = vec![plan(*pts.first()?)];
-    let mut acc = 0.0;
-    let mut next = 0.25 * ALONGSIDE;
-    for w in pts.windows(2) {
-        let l = dist3(w[0], w[1]);
-        while l > 0.0 && acc + l >= next && next <= ALONGSIDE + 1e-9 {
-            let s = (next - acc) / l;
-            out.push([
-                w[0][0] + s * (w[1][0] - w[0][0]),
-                w[0][1] + s * (w[1][1] - w[0][1]),
-            ]);
-            next += 0.25 * ALONGSIDE;
-        }
-        acc += l;
-        if next > ALONGSIDE + 1e-9 {
-            break;
-        }
-    }
-    (acc >= 0.5 * ALONGSIDE).then_some(out)
+    let pts = from_end(centerline, end);
+    point_along(&pts, 0.5 * ALONGSIDE)?;
+    let out: Vec<[f64; 2]> = std::iter::once(*pts.first()?)
+        .chain((1..=4).map_while(|k| point_along(&pts, 0.25 * ALONGSIDE * k as f64)))
+        .map(plan)
+        .collect();
+    Some(out)
 }
 
 /// Carry the end `end` of `centerline` (at `point`, outward `direction`) along the routes of the
@@ -160,7 +133,7 @@ pub fn follow_bundle(
         }
         // the neighbour ran alongside over the end's last stretch, at about the same distance
         let parallel = stretch.iter().all(|q| {
-            let dq = route_distance(pts, *q);
+            let dq = foot(pts, *q).map_or(f64::INFINITY, |(_, _, d)| d);
             dq <= BUNDLE_REACH && (dq - d0).abs() <= PARALLEL_TOLERANCE
         });
         if !parallel {

@@ -15,6 +15,7 @@ use crate::db::assets::AssetSet;
 use crate::pipeline::types::{Cable, Reconstruction};
 use crate::sample::network::NetworkTruth;
 use crate::sample::truth::{Truth, TruthCable};
+use crate::skeleton::geom::dist as d3;
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, BTreeSet};
 
@@ -29,7 +30,7 @@ pub const PORT_NEAR_WALL_END: f64 = 0.5;
 
 /// The port id the database gives end `end` (0 or 1) of cable `cable` of well `well`.
 pub fn port_id(well: &str, cable: &str, end: usize) -> String {
-    format!("{well}/{cable}:{}", if end == 0 { "a" } else { "b" })
+    crate::db::port_name(&format!("{well}/{cable}"), end)
 }
 
 /// Pipeline port id → true port id, for the reconstruction `rec` of well `well` (scan frame, as
@@ -45,9 +46,6 @@ pub fn match_ports(well: &str, rec: &Reconstruction, truth: &Truth) -> BTreeMap<
             continue;
         }
         let p = c.ends[sp.end].point;
-        let d3 = |a: [f64; 3], b: [f64; 3]| {
-            ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
-        };
         let hit = truth
             .cables
             .iter()
