@@ -71,6 +71,152 @@ fn circumradius(a: [f64; 2], b: [f64; 2], c: [f64; 2]) -> f64 {
     }
 }
 
+/// See [`dashed_gaps`]: the band (m) a dashed wall's places lie in about their line (and their
+/// largest RMS distance from it), the fewest places on the line, how far (m) beyond `wall_gap`
+/// the places around a place are gathered, the band (m) beside the line that must stay nearly
+/// empty, and the radius (m) around a gap's middle searched for floor on both sides.
+const DASH_BAND: f64 = 0.01;
+const DASH_MIN: usize = 4;
+const DASH_REACH: f64 = 0.2;
+const DASH_BESIDE: f64 = 0.08;
+const DASH_FLOOR: f64 = 0.1;
+
+/// A wall seen at a grazing angle, or from far away, is a dashed line in plan: clumps a scan
+/// column wide, 10–30 cm apart. Its clumps are too short to be the runs [`wall_bridges`] joins,
+/// and the floor's edge stops short of the wall, so the Delaunay edges between them are missing
+/// and the alpha disc passes between the clumps into the chamber. The gap from a wall place to
+/// the next one along the wall is returned (indices into `w3`) when
+/// * of the lines through the place and another place within `wall_gap` + [`DASH_REACH`], the
+///   one most places lie on (within [`DASH_BAND`]; refitted, RMS at most [`DASH_BAND`]) holds at
+///   least [`DASH_MIN`] of them in three clumps or more (two clumps always make a line);
+/// * fewer than a third as many places lie close beside the line (from 2 [`DASH_BAND`] to
+///   [`DASH_BESIDE`]), not counting a wall that crosses it at a corner: clutter lines up by
+///   chance, but with its other places beside the line;
+/// * the gap is longer than half of `wall_link` (shorter ones are Delaunay edges anyway) and at
+///   most `wall_gap`, the line reaches at least `wall_link` behind the place, and the wall goes
+///   on past the far end, along the line or round a corner: a lone place after a long unseen
+///   stretch is no dash, and joining it alone makes a spike in the outline.
+fn dashed_gaps(
+    w3: &[[f64; 3]],
+    index: &crate::cloud::SpatialIndex,
+    wall_link: f64,
+    wall_gap: f64,
+) -> Vec<[usize; 2]> {
+    use super::fit::{cross, dot, norm, sub};
+    // gaps longer than this are no Delaunay edge between the places when the floor's places
+    // lie close by; shorter ones always are
+    let step = 0.5 * wall_link;
+    let found: Vec<Vec<[usize; 2]>> = (0..w3.len())
+        .into_par_iter()
+        .map(|a| {
+            let q = [w3[a][0], w3[a][1]];
+            let near = index.within(&w3[a], wall_gap + DASH_REACH);
+            if near.len() < DASH_MIN {
+                return Vec::new();
+            }
+            let xy: Vec<[f64; 2]> = near.iter().map(|&j| [w3[j][0], w3[j][1]]).collect();
+            // the wall's line through the place: of the lines through it and another place, the
+            // one most places lie on (a wall around a corner, clutter beside it are off it),
+            // refitted to them
+            let within = |d: [f64; 2], o: [f64; 2], band: f64| -> Vec<usize> {
+                (0..xy.len())
+                    .filter(|&k| cross(d, sub(xy[k], o)).abs() <= band)
+                    .collect()
+            };
+            let on_line = |d: [f64; 2], o: [f64; 2]| within(d, o, 2.0 * DASH_BAND);
+            let mut best: Option<Vec<usize>> = None;
+            for p in &xy {
+                let v = sub(*p, q);
+                let l = norm(v);
+                if l <= wall_link {
+                    continue;
+                }
+                // scored in the narrow band: a line tilted across the wall's clumps gathers
+                // as many places in the wide one
+                let on = within([v[0] / l, v[1] / l], q, DASH_BAND);
+                if best.as_ref().is_none_or(|b| on.len() > b.len()) {
+                    best = Some(on);
+                }
+            }
+            let Some(on) = best.filter(|b| b.len() >= DASH_MIN) else {
+                return Vec::new();
+            };
+            let on_xy: Vec<[f64; 2]> = on.iter().map(|&k| xy[k]).collect();
+            let Some((line, _)) = fit_line(&on_xy, None) else {
+                return Vec::new();
+            };
+            let on = on_line(line.d, line.p);
+            let rms =
+                (on.iter().map(|&k| line.side(xy[k]).powi(2)).sum::<f64>() / on.len().max(1) as f64).sqrt();
+            // three clumps at least: two always make a line
+            let mut ts: Vec<f64> = on.iter().map(|&k| dot(sub(xy[k], line.p), line.d)).collect();
+            ts.sort_by(f64::total_cmp);
+            let clumps = 1 + ts.windows(2).filter(|w| w[1] - w[0] > step).count();
+            // clutter lines up by chance, but with its other places close beside the line; a
+            // wall crossing the line at a corner is not beside it
+            let ts_all: Vec<[f64; 2]> = xy
+                .iter()
+                .map(|p| [dot(sub(*p, line.p), line.d), line.side(*p)])
+                .collect();
+            let crossing = |p: [f64; 2]| {
+                ts_all.iter().any(|r| {
+                    (r[0] - p[0]).abs() <= DASH_BAND
+                        && (1.5 * DASH_BAND..=5.0 * DASH_BAND).contains(&(r[1] - p[1]).abs())
+                })
+            };
+            let beside = ts_all
+                .iter()
+                .filter(|p| (2.0 * DASH_BAND..=DASH_BESIDE).contains(&p[1].abs()) && !crossing(**p))
+                .count();
+            if on.len() < DASH_MIN
+                || clumps < 3
+                || rms > DASH_BAND
+                || line.side(q).abs() > 2.0 * DASH_BAND
+                || 3 * beside > on.len()
+            {
+                return Vec::new();
+            }
+            let t0 = dot(sub(q, line.p), line.d);
+            let mut pairs = Vec::new();
+            for sign in [1.0, -1.0] {
+                // the next place along the wall on this side, and how far the line reaches behind
+                let mut next: Option<(f64, usize)> = None;
+                let mut behind = 0.0f64;
+                for (k, p) in xy.iter().enumerate() {
+                    let t = sign * (dot(sub(*p, line.p), line.d) - t0);
+                    if line.side(*p).abs() > 2.0 * DASH_BAND {
+                        continue;
+                    }
+                    behind = behind.max(-t);
+                    if t > 1e-9 && next.is_none_or(|(nt, _)| t < nt) {
+                        next = Some((t, near[k]));
+                    }
+                }
+                // the wall goes on past the gap's far end: on along the line (as far as it reaches
+                // behind the place), or round a corner (wall places off the line near the end)
+                let goes_on = |b: usize, gap: f64| {
+                    index.within(&w3[b], wall_gap).into_iter().any(|j| {
+                        let p = [w3[j][0], w3[j][1]];
+                        let side = line.side(p).abs();
+                        let t = sign * (dot(sub(p, line.p), line.d) - t0);
+                        side <= 2.0 * DASH_BAND && t >= gap + wall_link || side > 2.0 * DASH_BAND
+                    })
+                };
+                if let Some((gap, b)) = next {
+                    if gap > step && gap <= wall_gap && behind >= wall_link && goes_on(b, gap) {
+                        pairs.push([a.min(b), a.max(b)]);
+                    }
+                }
+            }
+            pairs
+        })
+        .collect();
+    let mut out: Vec<[usize; 2]> = found.into_iter().flatten().collect();
+    out.sort_unstable();
+    out.dedup();
+    out
+}
+
 /// A hidden corner proposed for an end: (reach sum, the other end, the corner, the shorter reach).
 type HiddenCorner = (f64, usize, [f64; 2], f64);
 
@@ -102,9 +248,8 @@ fn wall_bridges(
     wall_link: f64,
     wall_gap: f64,
 ) -> (Vec<[f64; 2]>, Vec<[usize; 2]>) {
-    let walls: Vec<usize> = (0..points.len())
-        .filter(|&i| is_wall.get(i).copied().unwrap_or(false))
-        .collect();
+    let is_wall = |i: usize| is_wall.get(i).copied().unwrap_or(false);
+    let walls: Vec<usize> = (0..points.len()).filter(|&i| is_wall(i)).collect();
     if walls.len() < 8 || wall_gap.is_nan() || wall_link.is_nan() || wall_gap <= wall_link || wall_link <= 0.0
     {
         return (Vec::new(), Vec::new());
@@ -252,17 +397,42 @@ fn wall_bridges(
             }
         }
     }
+    // A dashed wall's gaps, where the floor lies on one side only (clutter standing in the
+    // chamber lines up by chance, with floor all round)
+    let dashed = dashed_gaps(&w3, &index, wall_link, wall_gap);
+    let floor: Vec<[f64; 3]> = (0..points.len())
+        .filter(|&i| !is_wall(i))
+        .map(|i| [points[i][0], points[i][1], 0.0])
+        .collect();
+    let floor_index = crate::cloud::SpatialIndex::new(&floor);
+    let one_sided = |p: [f64; 2], q: [f64; 2]| {
+        let l = (q[0] - p[0]).hypot(q[1] - p[1]);
+        let e = [(q[0] - p[0]) / l, (q[1] - p[1]) / l];
+        let m = [0.5 * (p[0] + q[0]), 0.5 * (p[1] + q[1]), 0.0];
+        let (mut left, mut right) = (0, 0);
+        for j in floor_index.within(&m, (0.5 * l).max(DASH_FLOOR)) {
+            let side = e[0] * (floor[j][1] - p[1]) - e[1] * (floor[j][0] - p[0]);
+            if side > 2.0 * DASH_BAND {
+                left += 1;
+            } else if side < -2.0 * DASH_BAND {
+                right += 1;
+            }
+        }
+        left.min(right) < 2
+    };
+    for [a, b] in dashed {
+        let (p, q) = ([w3[a][0], w3[a][1]], [w3[b][0], w3[b][1]]);
+        let pair = [walls[a], walls[b]];
+        if !out.contains(&pair) && clear(p, q) && one_sided(p, q) {
+            out.push(pair);
+        }
+    }
     // A hidden corner is kept when both ends chose each other and it is sharp, not a rounded one
     // no station saw: one run reaches it (its end is on the other run's line), or the floor does.
     let mut extra: Vec<[f64; 2]> = Vec::new();
     if corner_of.iter().all(Option::is_none) {
         return (extra, out);
     }
-    let floor: Vec<[f64; 3]> = (0..points.len())
-        .filter(|&i| !is_wall.get(i).copied().unwrap_or(false))
-        .map(|i| [points[i][0], points[i][1], 0.0])
-        .collect();
-    let floor_index = crate::cloud::SpatialIndex::new(&floor);
     for a in 0..walls.len() {
         let Some((_, b, p, reach_min)) = corner_of[a] else {
             continue;
@@ -907,8 +1077,9 @@ mod tests {
     }
 
     #[test]
-    fn clumps_of_a_far_wall_are_no_ends() {
-        // a thinly scanned wall: 1 cm clumps every 8 cm
+    fn clumps_of_a_far_wall_are_no_ends_but_are_joined_along_it() {
+        // a thinly scanned wall: 1 cm clumps every 8 cm; no run ends there (no hidden corner),
+        // but each gap between its clumps is joined along the wall
         let mut w = Vec::new();
         for k in 0..25 {
             w.push([k as f64 * 0.08, 0.0]);
@@ -918,7 +1089,136 @@ mod tests {
         wall([2.0, 2.0], [0.0, 2.0], &[], &mut w);
         wall([0.0, 2.0], [0.0, 0.02], &[], &mut w);
         let (extra, pairs, _) = bridges_of(&w, &floor(|_| true));
-        assert!(extra.is_empty() && pairs.is_empty(), "{extra:?} {pairs:?}");
+        assert!(extra.is_empty(), "{extra:?}");
+        assert!(pairs.len() >= 20, "{pairs:?}");
+        for [a, b] in pairs {
+            assert!(
+                w[a][1].abs() < 1e-9 && w[b][1].abs() < 1e-9,
+                "{:?} {:?}",
+                w[a],
+                w[b]
+            );
+            let gap = (w[a][0] - w[b][0]).abs();
+            assert!(
+                (gap - 0.07).abs() < 1e-6,
+                "not the next clump: {:?} {:?}",
+                w[a],
+                w[b]
+            );
+        }
+    }
+
+    /// Clumps of three points a centimetre apart every `step` along `a → b`, starting `from`
+    /// along it.
+    fn dashes(a: [f64; 2], b: [f64; 2], from: f64, step: f64, out: &mut Vec<[f64; 2]>) {
+        let l = ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2)).sqrt();
+        let d = [(b[0] - a[0]) / l, (b[1] - a[1]) / l];
+        let mut t = from;
+        while t + 0.02 <= l {
+            for k in 0..3 {
+                let u = t + 0.01 * k as f64;
+                out.push([a[0] + d[0] * u, a[1] + d[1] * u]);
+            }
+            t += step;
+        }
+    }
+
+    fn dashed_of(w: &[[f64; 2]], link: f64) -> Vec<[usize; 2]> {
+        let w3: Vec<[f64; 3]> = w.iter().map(|p| [p[0], p[1], 0.0]).collect();
+        let index = crate::cloud::SpatialIndex::new(&w3);
+        dashed_gaps(&w3, &index, link, 0.4)
+    }
+
+    /// A wall seen at a grazing angle: clumps every 20 cm and the floor's edge 12 cm short of it.
+    /// The outline runs along the wall, not along the floor's edge between the clumps.
+    #[test]
+    fn a_dashed_wall_is_the_outline() {
+        let (wx, wy) = (3.0, 2.0);
+        let mut w = Vec::new();
+        wall([wx, 0.0], [wx, wy], &[], &mut w);
+        wall([wx, wy], [0.0, wy], &[], &mut w);
+        wall([0.0, wy], [0.0, 0.0], &[], &mut w);
+        dashes([0.0, 0.0], [wx, 0.0], 0.15, 0.2, &mut w);
+        let floor: Vec<[f64; 2]> = (1..150)
+            .flat_map(|i| (7..100).map(move |j| [i as f64 * 0.02, j as f64 * 0.02]))
+            .collect();
+        let input = crate::contour::ContourInput {
+            floor: &floor,
+            walls: &w,
+            spacing: 0.0,
+            neck: None,
+        };
+        let r = crate::contour::extract(&input, &crate::contour::ContourOptions::default()).unwrap();
+        let truth = [[0.0, 0.0], [wx, 0.0], [wx, wy], [0.0, wy]];
+        let h = crate::contour::metrics::hausdorff(&r.contour, &truth, 0.01);
+        assert!(
+            h <= 0.015,
+            "Hausdorff {h:.3} m: {:?} raw {:?} alpha {:?}",
+            r.contour,
+            r.raw,
+            r.alpha.chosen
+        );
+    }
+
+    #[test]
+    fn dashes_round_a_corner_are_not_joined_across_it() {
+        // two dashed walls meeting square at the origin, their clumps 0.1–0.2 m from the corner
+        let mut w = Vec::new();
+        dashes([0.0, 0.0], [1.5, 0.0], 0.12, 0.2, &mut w);
+        dashes([0.0, 0.0], [0.0, 1.5], 0.17, 0.2, &mut w);
+        let pairs = dashed_of(&w, 0.03);
+        assert!(pairs.len() >= 10, "{pairs:?}");
+        for [a, b] in pairs {
+            let (p, q) = (w[a], w[b]);
+            assert!(
+                p[1].abs() < 1e-9 && q[1].abs() < 1e-9 || p[0].abs() < 1e-9 && q[0].abs() < 1e-9,
+                "across the corner: {p:?} {q:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn a_lone_clump_after_an_unseen_stretch_is_not_joined() {
+        // dashes every 20 cm up to x = 0.95, then nothing for 35 cm, one clump, nothing after:
+        // joining the clump alone would make a spike of wall sticking out of the floor's edge
+        let mut w = Vec::new();
+        dashes([0.0, 0.0], [1.0, 0.0], 0.15, 0.2, &mut w);
+        let lone = w.len();
+        w.extend([[1.3, 0.0], [1.31, 0.0], [1.32, 0.0]]);
+        let pairs = dashed_of(&w, 0.03);
+        assert!(pairs.len() >= 3, "{pairs:?}");
+        for [a, b] in pairs {
+            assert!(
+                a < lone && b < lone,
+                "joined the lone clump: {:?} {:?}",
+                w[a],
+                w[b]
+            );
+        }
+    }
+
+    #[test]
+    fn scattered_wall_places_make_no_dashed_wall() {
+        // clutter standing in the chamber: places 15 cm apart along x, scattered ±6 cm across.
+        // Some three of them line up within 1 cm; the floor on both sides keeps them apart.
+        let off = [
+            0.05, -0.04, 0.01, -0.06, 0.03, -0.01, 0.06, -0.05, 0.0, 0.04, -0.03, 0.02,
+        ];
+        let w: Vec<[f64; 2]> = off
+            .iter()
+            .enumerate()
+            .flat_map(|(k, o)| {
+                let x = 0.1 + k as f64 * 0.15;
+                [[x, 1.0 + o], [x + 0.01, 1.0 + o]]
+            })
+            .collect();
+        let (extra, pairs, _) = bridges_of(&w, &floor(|_| true));
+        assert!(extra.is_empty(), "{extra:?}");
+        assert!(
+            pairs.is_empty(),
+            "{:?}",
+            pairs.iter().map(|[a, b]| (w[*a], w[*b])).collect::<Vec<_>>()
+        );
     }
 
     /// The curve of cross-s19 at 1M points: level from the third alpha on, then falling again at

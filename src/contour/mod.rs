@@ -91,7 +91,7 @@ impl Default for ContourOptions {
             curvature_neighbors: 4,
             curve_ratio: 1.15,
             curve_steps: 20,
-            settle: 0.1,
+            settle: 0.05,
             max_area_growth: 0.05,
             small_component_share: 0.01,
             wall_link: 3.0,
