@@ -280,6 +280,18 @@ fn the_alpha_curve_settles_where_it_levels() {
     assert_dense_cases_meet_the_targets(&[(WellKind::Cross, 19, 0.003)]);
 }
 
+/// Walls seen at a grazing angle or from far away: dashed lines of clumps 10–30 cm apart, too
+/// short to be runs, with the floor stopping short of them, so the α circle slipped between the
+/// clumps (corner seeds 9 and 12: 15.9 and 8.5 cm off; cross seed 7: 7.5 cm; tee seed 7: 5.2 cm;
+/// tee seed 65, of the held-out seeds: read as irregular, 1.5 m off). A dashed wall is joined
+/// clump to clump along its line.
+#[test]
+fn a_dashed_wall_is_the_outline() {
+    assert_seeds_meet_the_targets(WellKind::Corner, &[9, 12]);
+    assert_seeds_meet_the_targets(WellKind::Cross, &[7]);
+    assert_seeds_meet_the_targets(WellKind::Tee, &[7, 65]);
+}
+
 /// The issue-3 targets at the density of a low-resolution terrestrial scan (1M points; a station
 /// of a tripod scanner gives several million): every kind, seeds 1–3 with 2, 3 and 5 mm noise.
 #[test]
