@@ -102,7 +102,7 @@ fn dashed_gaps(
     wall_link: f64,
     wall_gap: f64,
 ) -> Vec<[usize; 2]> {
-    use super::fit::{cross, dot, norm, sub};
+    use super::fit::{cross, norm, sub};
     // gaps longer than this are no Delaunay edge between the places when the floor's places
     // lie close by; shorter ones always are
     let step = 0.5 * wall_link;
@@ -123,7 +123,6 @@ fn dashed_gaps(
                     .filter(|&k| cross(d, sub(xy[k], o)).abs() <= band)
                     .collect()
             };
-            let on_line = |d: [f64; 2], o: [f64; 2]| within(d, o, 2.0 * DASH_BAND);
             let mut best: Option<Vec<usize>> = None;
             for p in &xy {
                 let v = sub(*p, q);
@@ -145,19 +144,16 @@ fn dashed_gaps(
             let Some((line, _)) = fit_line(&on_xy, None) else {
                 return Vec::new();
             };
-            let on = on_line(line.d, line.p);
+            let on = within(line.d, line.p, 2.0 * DASH_BAND);
             let rms =
                 (on.iter().map(|&k| line.side(xy[k]).powi(2)).sum::<f64>() / on.len().max(1) as f64).sqrt();
             // three clumps at least: two always make a line
-            let mut ts: Vec<f64> = on.iter().map(|&k| dot(sub(xy[k], line.p), line.d)).collect();
+            let mut ts: Vec<f64> = on.iter().map(|&k| line.at(xy[k])).collect();
             ts.sort_by(f64::total_cmp);
             let clumps = 1 + ts.windows(2).filter(|w| w[1] - w[0] > step).count();
             // clutter lines up by chance, but with its other places close beside the line; a
             // wall crossing the line at a corner is not beside it
-            let ts_all: Vec<[f64; 2]> = xy
-                .iter()
-                .map(|p| [dot(sub(*p, line.p), line.d), line.side(*p)])
-                .collect();
+            let ts_all: Vec<[f64; 2]> = xy.iter().map(|p| [line.at(*p), line.side(*p)]).collect();
             let crossing = |p: [f64; 2]| {
                 ts_all.iter().any(|r| {
                     (r[0] - p[0]).abs() <= DASH_BAND
@@ -176,17 +172,17 @@ fn dashed_gaps(
             {
                 return Vec::new();
             }
-            let t0 = dot(sub(q, line.p), line.d);
+            let t0 = line.at(q);
             let mut pairs = Vec::new();
             for sign in [1.0, -1.0] {
                 // the next place along the wall on this side, and how far the line reaches behind
                 let mut next: Option<(f64, usize)> = None;
                 let mut behind = 0.0f64;
-                for (k, p) in xy.iter().enumerate() {
-                    let t = sign * (dot(sub(*p, line.p), line.d) - t0);
-                    if line.side(*p).abs() > 2.0 * DASH_BAND {
+                for (k, &[tk, side]) in ts_all.iter().enumerate() {
+                    if side.abs() > 2.0 * DASH_BAND {
                         continue;
                     }
+                    let t = sign * (tk - t0);
                     behind = behind.max(-t);
                     if t > 1e-9 && next.is_none_or(|(nt, _)| t < nt) {
                         next = Some((t, near[k]));
@@ -198,7 +194,7 @@ fn dashed_gaps(
                     index.within(&w3[b], wall_gap).into_iter().any(|j| {
                         let p = [w3[j][0], w3[j][1]];
                         let side = line.side(p).abs();
-                        let t = sign * (dot(sub(p, line.p), line.d) - t0);
+                        let t = sign * (line.at(p) - t0);
                         side <= 2.0 * DASH_BAND && t >= gap + wall_link || side > 2.0 * DASH_BAND
                     })
                 };
@@ -400,6 +396,10 @@ fn wall_bridges(
     // A dashed wall's gaps, where the floor lies on one side only (clutter standing in the
     // chamber lines up by chance, with floor all round)
     let dashed = dashed_gaps(&w3, &index, wall_link, wall_gap);
+    let mut extra: Vec<[f64; 2]> = Vec::new();
+    if dashed.is_empty() && corner_of.iter().all(Option::is_none) {
+        return (extra, out);
+    }
     let floor: Vec<[f64; 3]> = (0..points.len())
         .filter(|&i| !is_wall(i))
         .map(|i| [points[i][0], points[i][1], 0.0])
@@ -407,11 +407,14 @@ fn wall_bridges(
     let floor_index = crate::cloud::SpatialIndex::new(&floor);
     let one_sided = |p: [f64; 2], q: [f64; 2]| {
         let l = (q[0] - p[0]).hypot(q[1] - p[1]);
-        let e = [(q[0] - p[0]) / l, (q[1] - p[1]) / l];
+        let gap = super::fit::Line {
+            p,
+            d: [(q[0] - p[0]) / l, (q[1] - p[1]) / l],
+        };
         let m = [0.5 * (p[0] + q[0]), 0.5 * (p[1] + q[1]), 0.0];
         let (mut left, mut right) = (0, 0);
         for j in floor_index.within(&m, (0.5 * l).max(DASH_FLOOR)) {
-            let side = e[0] * (floor[j][1] - p[1]) - e[1] * (floor[j][0] - p[0]);
+            let side = gap.side([floor[j][0], floor[j][1]]);
             if side > 2.0 * DASH_BAND {
                 left += 1;
             } else if side < -2.0 * DASH_BAND {
@@ -429,10 +432,6 @@ fn wall_bridges(
     }
     // A hidden corner is kept when both ends chose each other and it is sharp, not a rounded one
     // no station saw: one run reaches it (its end is on the other run's line), or the floor does.
-    let mut extra: Vec<[f64; 2]> = Vec::new();
-    if corner_of.iter().all(Option::is_none) {
-        return (extra, out);
-    }
     for a in 0..walls.len() {
         let Some((_, b, p, reach_min)) = corner_of[a] else {
             continue;
