@@ -367,6 +367,13 @@ fn place_neck_and_ladder(d: &mut Design, rng: &mut Rng) {
     }
 }
 
+/// True when a cable of radius `r` along `pts` keeps clear of every ladder rail and rung.
+fn ladder_clear(d: &Design, pts: &[V3], r: f64) -> bool {
+    d.ladder
+        .iter()
+        .all(|c| clear_of(pts, &[c.a, c.b], r + c.r + 0.02))
+}
+
 fn capsule_box_distance(c: &Capsule, bx: &Aabb) -> f64 {
     let n = (((c.b - c.a).norm() / 0.02).ceil() as usize).max(1);
     (0..=n)
@@ -489,7 +496,19 @@ impl Route {
     }
 }
 
-fn plan_path(d: &Design, a: usize, b: usize, ua: f64, ub: f64, rp: f64, jog: (f64, f64)) -> Option<Vec<V2>> {
+/// `jog` is the angle of a straight well's lateral jog and where along the free length it starts
+/// (0..1); `margin` the straight run kept from each end wall before a jog.
+#[allow(clippy::too_many_arguments)]
+fn plan_path(
+    d: &Design,
+    a: usize,
+    b: usize,
+    ua: f64,
+    ub: f64,
+    rp: f64,
+    jog: (f64, f64),
+    margin: f64,
+) -> Option<Vec<V2>> {
     let (aa, ab) = (&d.arms[a], &d.arms[b]);
     let a0 = aa.end_center + aa.lat() * ua;
     let b0 = ab.end_center + ab.lat() * ub;
@@ -505,7 +524,6 @@ fn plan_path(d: &Design, a: usize, b: usize, ua: f64, ub: f64, rp: f64, jog: (f6
         } else {
             let dax = (a0 - b0).dot(aa.dir);
             let jl = delta.abs() / jog.0.tan();
-            let margin = 0.35;
             let room = dax - jl - 2.0 * margin;
             if room <= 0.0 {
                 return None;
@@ -618,7 +636,7 @@ fn make_route(d: &Design, rng: &mut Rng, r: f64) -> Option<Route> {
             if !lim(&d.arms[a], ua) || !lim(&d.arms[b], ub) {
                 return None;
             }
-            let plan = plan_path(d, a, b, ua, ub, rp, jog)?;
+            let plan = plan_path(d, a, b, ua, ub, rp, jog, 0.35)?;
             let s = arc_lengths2(&plan);
             let total = *s.last()?;
             let zc = level + r;
@@ -669,7 +687,7 @@ fn make_route(d: &Design, rng: &mut Rng, r: f64) -> Option<Route> {
             if ub.abs() > 0.5 * d.arms[b].width - r {
                 return None;
             }
-            let plan = plan_path(d, a, b, ua, ub, rp, jog)?;
+            let plan = plan_path(d, a, b, ua, ub, rp, jog, 0.35)?;
             let s = arc_lengths2(&plan);
             let total = *s.last()?;
             let z: Vec<f64> = if mode == Mode::Floor {
@@ -837,6 +855,11 @@ fn clear_of(a: &[V3], b: &[V3], thr: f64) -> bool {
 
 /// Checks a route against the chamber and everything placed so far; returns the cable on success.
 fn accept(d: &Design, route: &Route, partner: Option<usize>) -> Option<Cable> {
+    accept_among(d, route, partner, true)
+}
+
+/// [`accept`], checking the ladder and the brackets only when `clutter` is set.
+fn accept_among(d: &Design, route: &Route, partner: Option<usize>, clutter: bool) -> Option<Cable> {
     let r = route.radius;
     let dense = route.dense3();
     let s_dense = arc_lengths3(&dense);
@@ -863,14 +886,12 @@ fn accept(d: &Design, route: &Route, partner: Option<usize>) -> Option<Cable> {
         } else if d.outline.signed_distance(q) < r - 1e-6 {
             return None;
         }
-        if d.bracket_boxes.iter().any(|bx| bx.distance(*p) < r - 0.002) {
+        if clutter && d.bracket_boxes.iter().any(|bx| bx.distance(*p) < r - 0.002) {
             return None;
         }
     }
-    for c in &d.ladder {
-        if !clear_of(&pts, &[c.a, c.b], r + c.r + 0.02) {
-            return None;
-        }
+    if clutter && !ladder_clear(d, &pts, r) {
+        return None;
     }
     for (i, other) in d.cables.iter().enumerate() {
         if Some(i) == partner {
@@ -1250,11 +1271,65 @@ pub struct CableSpec {
     pub radius: f64,
 }
 
+/// The route of a fixed cable through its two ducts: plan by [`plan_path`], heights from each
+/// duct's height, ramping in between, or with `rise` up 0.3 m over the cables at duct level in the
+/// middle (not down: the floor clutter is placed already); bends of a radius drawn from `rv` (the
+/// generator, low, high) once the plan exists.
+fn fixed_route(
+    d: &Design,
+    sp: &CableSpec,
+    rp: f64,
+    jog: (f64, f64),
+    margin: f64,
+    rv: (&mut Rng, f64, f64),
+    rise: bool,
+) -> Option<Route> {
+    let [a, b] = sp.arms;
+    let plan = plan_path(d, a, b, sp.lateral[0], sp.lateral[1], rp, jog, margin)?;
+    let s = arc_lengths2(&plan);
+    let total = *s.last()?;
+    let (z0, z1) = (sp.height[0], sp.height[1]);
+    let rv = rv.0.range(rv.1, rv.2);
+    let c1 = WALL_DEPTH + 0.3;
+    let c2 = total - WALL_DEPTH - 0.3;
+    if c2 <= c1 + 0.1 {
+        return None;
+    }
+    let ctrl = if !rise {
+        vec![v2(0.0, z0), v2(c1, z0), v2(c2, z1), v2(total, z1)]
+    } else {
+        let zm = (z0.max(z1) + 0.3).min(d.height - 0.1 - sp.radius);
+        let m = 0.5 * (c1 + c2);
+        let w = (0.25 * (c2 - c1)).min(0.3);
+        vec![
+            v2(0.0, z0),
+            v2(c1, z0),
+            v2(m - w, zm),
+            v2(m + w, zm),
+            v2(c2, z1),
+            v2(total, z1),
+        ]
+    };
+    let radii = vec![rv; ctrl.len() - 2];
+    let prof = Profile::new(fillet(&ctrl, &radii, PLAN_STEP)?)?;
+    Some(Route {
+        z: s.iter().map(|&si| prof.z(si)).collect(),
+        plan,
+        arms: [a, b],
+        mode: Mode::Hanging,
+        radius: sp.radius,
+        rack_line: None,
+    })
+}
+
 /// Replaces the design's cables by cables through the given ducts (hanging between them, routed like
 /// the generator's own). Returns, per spec, the index of the placed cable, or None when no route
 /// fits the chamber.
 pub fn place_fixed_cables(d: &mut Design, specs: &[CableSpec], seed: u64) -> Vec<Option<usize>> {
     d.cables.clear();
+    // The surveyor sets the tripod where the cables leave room: stations again after the cables.
+    let n_stations = d.stations.len().max(1);
+    d.stations.clear();
     let mut rng = Rng::stream(seed, 40);
     let mut placed = Vec::with_capacity(specs.len());
     for sp in specs {
@@ -1270,30 +1345,8 @@ pub fn place_fixed_cables(d: &mut Design, specs: &[CableSpec], seed: u64) -> Vec
                 (25.0 + (attempt % 6) as f64 * 5.0).to_radians(),
                 0.2 + 0.1 * (attempt % 7) as f64,
             );
-            let Some(plan) = plan_path(d, a, b, sp.lateral[0], sp.lateral[1], rp, jog) else {
+            let Some(route) = fixed_route(d, sp, rp, jog, 0.35, (&mut rng, 0.6, 1.2), false) else {
                 continue;
-            };
-            let s = arc_lengths2(&plan);
-            let Some(&total) = s.last() else { continue };
-            let (z0, z1) = (sp.height[0], sp.height[1]);
-            let rv = rng.range(0.6, 1.2);
-            let c1 = WALL_DEPTH + 0.3;
-            let c2 = total - WALL_DEPTH - 0.3;
-            if c2 <= c1 + 0.1 {
-                continue;
-            }
-            let ctrl = vec![v2(0.0, z0), v2(c1, z0), v2(c2, z1), v2(total, z1)];
-            let Some(f) = fillet(&ctrl, &[rv, rv], PLAN_STEP) else {
-                continue;
-            };
-            let Some(prof) = Profile::new(f) else { continue };
-            let route = Route {
-                z: s.iter().map(|&si| prof.z(si)).collect(),
-                plan,
-                arms: [a, b],
-                mode: Mode::Hanging,
-                radius: sp.radius,
-                rack_line: None,
             };
             if let Some(c) = accept(d, &route, None) {
                 got = Some(d.cables.len());
@@ -1301,7 +1354,38 @@ pub fn place_fixed_cables(d: &mut Design, specs: &[CableSpec], seed: u64) -> Vec
                 break;
             }
         }
+        if got.is_none() {
+            // The ducts are given (the neighbouring wells' cables arrive there), so the cable must
+            // get through: a cable that vanished inside a duct would make the network's truth
+            // impossible. Steeper and shallower jogs, a rise over the cables in the way, and the
+            // ladder and brackets give way (removed where they block).
+            let mut frng = Rng::stream(seed, 41);
+            'fallback: for attempt in 0..70 {
+                // small jog angles for small lateral changes (two bends of radius rp need a jog
+                // of at least about rp·angle²), steep ones for large changes in short wells
+                let rp = 0.45 + 0.1 * ((attempt / 7) % 5) as f64;
+                let jog = (
+                    (10.0 + (attempt % 7) as f64 * 10.0).to_radians(),
+                    0.1 + 0.2 * (attempt % 5) as f64,
+                );
+                let rise = attempt >= 35;
+                let Some(route) = fixed_route(d, sp, rp, jog, 0.15, (&mut frng, 0.45, 0.7), rise) else {
+                    continue;
+                };
+                if let Some(c) = accept_among(d, &route, None, false) {
+                    if !ladder_clear(d, &c.points, sp.radius) {
+                        d.ladder.clear();
+                    }
+                    d.bracket_boxes
+                        .retain(|bx| c.points.iter().all(|p| bx.distance(*p) >= sp.radius - 0.002));
+                    got = Some(d.cables.len());
+                    d.cables.push(c);
+                    break 'fallback;
+                }
+            }
+        }
         placed.push(got);
     }
+    place_stations(d, &mut Rng::stream(seed, 42), n_stations);
     placed
 }

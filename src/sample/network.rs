@@ -113,6 +113,8 @@ fn design_quarters(kind: WellKind) -> &'static [usize] {
         _ => &[0, 1, 2, 3],
     }
 }
+/// Wells a run passes before it prefers to leave the network through a stub.
+const MAX_RUN_WELLS: usize = 7;
 /// Duct-bank slots: (lateral offset m, extra height m).
 const SLOTS: [(f64, f64); 5] = [(-0.25, 0.0), (0.05, 0.3), (0.28, 0.0), (-0.12, 0.55), (0.2, 0.6)];
 
@@ -243,6 +245,20 @@ pub fn generate_network(opts: &NetworkOptions) -> Result<Network> {
     // per node: list of (entry quarter, exit quarter, lateral entry, lateral exit, height entry, height exit, run index)
     let mut passes: Vec<Vec<Pass>> = vec![Vec::new(); nodes.len()];
     let mut edge_use: HashMap<(usize, usize), usize> = HashMap::new(); // (node, quarter) -> slots used
+                                                                       // node j, entered through quarter `from`, has an exit left (a stub, or a street with a free slot)
+    let has_way_on = |j: usize, from: usize, edge_use: &HashMap<(usize, usize), usize>| {
+        let n = &nodes[j];
+        n.stubs.iter().any(|&q| q != from)
+            || n.edges.iter().any(|&q| {
+                if q == from {
+                    return false;
+                }
+                let (dx, dy) = DIRS[q];
+                let o = at[&(n.cell.0 + dx, n.cell.1 + dy)];
+                let key = if j < o { (j, q) } else { (o, (q + 2) % 4) };
+                edge_use.get(&key).copied().unwrap_or(0) < SLOTS.len()
+            })
+    };
     let leaves: Vec<usize> = (0..nodes.len()).filter(|&i| !nodes[i].stubs.is_empty()).collect();
     let n_runs = (nodes.len() / 2 + 2).min(3 * leaves.len());
     let mut runs_nodes: Vec<Vec<usize>> = Vec::new();
@@ -279,21 +295,28 @@ pub fn generate_network(opts: &NetworkOptions) -> Result<Network> {
                         (other, (q + 2) % 4)
                     };
                     edge_use.get(&key).copied().unwrap_or(0) < SLOTS.len()
+                        // and the next well has a way on (a stub or a street with a free duct):
+                        // a cable that enters a well must leave it, not end inside its duct
+                        && has_way_on(other, (q + 2) % 4, &edge_use)
                 })
                 .collect();
             if exits.is_empty() {
                 break;
             }
-            // prefer continuing along edges (longer runs)
-            exits.sort_unstable_by_key(|q| !n.edges.contains(q));
-            let pick = if exits.len() > 1 && n.edges.contains(&exits[0]) && rng.chance(0.75) {
+            // prefer continuing along edges (longer runs); a run that is long already leaves
+            // through a stub where there is one
+            let long = visit.len() + 1 >= MAX_RUN_WELLS;
+            // sort key false first: streets first, or stubs first once the run is long
+            exits.sort_unstable_by_key(|q| n.edges.contains(q) == long);
+            let street_first = n.edges.contains(&exits[0]);
+            let pick = if (long && !street_first) || (exits.len() > 1 && street_first && rng.chance(0.75)) {
                 0
             } else {
                 rng.below(exits.len())
             };
             let exit = exits[pick];
             visit.push((cur, entry, exit, lat_in, h_in));
-            if !n.edges.contains(&exit) || visit.len() >= 7 {
+            if !n.edges.contains(&exit) || visit.len() >= 6 * MAX_RUN_WELLS {
                 break;
             }
             let (dx, dy) = DIRS[exit];
@@ -318,7 +341,7 @@ pub fn generate_network(opts: &NetworkOptions) -> Result<Network> {
         }
         // the last node of the walk exits through a stub (or the walk stopped)
         if let Some(&(node, ein, eout, lat, h)) = visit.last() {
-            if !nodes[node].edges.contains(&eout) || visit.len() >= 7 {
+            if !nodes[node].edges.contains(&eout) || visit.len() >= 6 * MAX_RUN_WELLS {
                 let out_lat = if nodes[node].edges.contains(&eout) {
                     0.0
                 } else {
