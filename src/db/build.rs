@@ -445,6 +445,48 @@ fn same_heading(a: [f64; 3], b: [f64; 3]) -> bool {
         && (a[0] * b[0] + a[1] * b[1]) / (ha * hb) >= super::bundle::AGREEMENT_DEG.to_radians().cos()
 }
 
+/// A lost end's straight continuation must meet the wall within this (m, in plan) of a port of the
+/// bundle it goes on with: the two enter the same duct bank.
+const BANK_WIDTH: f64 = 0.8;
+/// ... and head the same way as that port within this (degrees).
+const STRAIGHT_BUNDLE_DEG: f64 = 5.0;
+
+/// An end lost where its bundle goes on straight (a long arm running away from the station, whose
+/// cables are sparse at range), too far from its wall for its own straight continuation (which
+/// reaches 3 × the straight stretch seen): continued straight to the wall, up to
+/// [`PORT_MAX_EXTRAPOLATION`], when another cable's port (at its wall or continued straight
+/// to it) faces the same way within [`STRAIGHT_BUNDLE_DEG`] and lies within [`BANK_WIDTH`] of where
+/// the continuation meets the wall: the same duct bank. `ports`: the other cables' ports (position,
+/// direction). The height is kept (cables keep their rack level). Returns the port as
+/// [`port_position`] does.
+fn go_on_with_bundle(
+    contour: &[[f64; 2]],
+    e: &crate::pipeline::types::CableEnd,
+    ports: &[([f64; 3], f64, [f64; 3])],
+) -> Option<PortAt> {
+    let p = [e.point[0], e.point[1]];
+    let h = e.direction[0].hypot(e.direction[1]);
+    if h < 0.5 * norm3(e.direction) || !point_in_polygon(contour, p) {
+        return None;
+    }
+    let dh = [e.direction[0] / h, e.direction[1] / h];
+    let (t, _) = ray_hit(contour, p, dh).filter(|(t, _)| *t <= PORT_MAX_EXTRAPOLATION)?;
+    let hit = [p[0] + dh[0] * t, p[1] + dh[1] * t];
+    let cos_max = STRAIGHT_BUNDLE_DEG.to_radians().cos();
+    let guide = ports.iter().find_map(|&(q, unseen, d)| {
+        // the guide was seen further along the route than the lost cable
+        if unseen >= t {
+            return None;
+        }
+        let hd = d[0].hypot(d[1]);
+        let heads = hd > 0.0 && (d[0] * dh[0] + d[1] * dh[1]) / hd >= cos_max;
+        let ahead = (q[0] - p[0]) * dh[0] + (q[1] - p[1]) * dh[1] > 0.0;
+        let close = (q[0] - hit[0]).hypot(q[1] - hit[1]) <= BANK_WIDTH;
+        (heads && ahead && close).then_some(d)
+    })?;
+    Some(([hit[0], hit[1], e.point[2]], seen_unseen(e) + t, guide))
+}
+
 /// The port id of end `end` of the cable `cable_id`: `CABLE:a` (first end), `CABLE:b` (last).
 pub fn port_name(cable_id: &str, end: usize) -> String {
     match end {
@@ -574,6 +616,14 @@ pub fn scan_ports(contour: &[[f64; 2]], cables: &[crate::pipeline::types::Cable]
                     });
                 if let Some(f) = followed {
                     port = Some((f.position, f.direction, seen_unseen(e) + f.length));
+                } else if port.is_none() && straight_is_a_route {
+                    let ports: Vec<([f64; 3], f64, [f64; 3])> = direct
+                        .iter()
+                        .enumerate()
+                        .filter(|(j, _)| *j != ci)
+                        .flat_map(|(_, d)| d.iter().flatten().map(|&(p, u, dir)| (p, u, dir)))
+                        .collect();
+                    port = go_on_with_bundle(&contour, e, &ports).map(|(p, unseen, d)| (p, d, unseen));
                 }
             }
             if let Some((position, direction, unseen)) = port {
@@ -887,5 +937,78 @@ mod tests {
             "{b:?}"
         );
         assert_eq!(b.direction, [0.0, 1.0, 0.0]);
+    }
+
+    #[test]
+    fn a_cable_lost_in_a_long_straight_bundle_goes_on_to_its_wall() {
+        // two cables up the arm towards its wall at y = 4: one seen straight for 5 m, 3 m short of
+        // the wall (continued by itself); the other seen straight for only 0.8 m after a bend and
+        // lost 3.2 m short: too far for its own straight continuation (3 × 0.8 m)
+        let seen = cable_of(
+            "C1",
+            &along(&[[0.2, -4.0], [0.2, 1.0]], -0.5),
+            [0.0, -1.0, 0.0],
+            [0.0, 1.0, 0.0],
+        );
+        let lost = cable_of(
+            "C2",
+            &along(&[[-0.6, -0.4], [-0.2, 0.0], [-0.2, 0.8]], -0.8),
+            [-0.7, -0.7, 0.0],
+            [0.0, 1.0, 0.0],
+        );
+        assert!(port_position(&ARM, &lost.centerline, 1, &lost.ends[1]).is_none());
+        let ports = scan_ports(&ARM, &[seen.clone(), lost.clone()]);
+        let b = ports.iter().find(|p| p.cable == 1 && p.end == 1).unwrap();
+        assert!(
+            (b.position[0] + 0.2).abs() < 1e-9
+                && (b.position[1] - 4.0).abs() < 1e-9
+                && (b.position[2] + 0.8).abs() < 1e-9,
+            "{b:?}"
+        );
+        assert_eq!(b.direction, [0.0, 1.0, 0.0]);
+        assert!((b.unseen - 3.2).abs() < 1e-9, "{b:?}");
+        // a bundle heading elsewhere (8° off) is no guide
+        let a = 8f64.to_radians();
+        let skew = cable_of(
+            "C1",
+            &along(
+                &[
+                    [0.2, -4.0],
+                    [0.2, -1.0],
+                    [0.2 - 2.0 * a.sin(), -1.0 + 2.0 * a.cos()],
+                ],
+                -0.5,
+            ),
+            [0.0, -1.0, 0.0],
+            [-a.sin(), a.cos(), 0.0],
+        );
+        let ports = scan_ports(&ARM, &[skew, lost.clone()]);
+        assert!(!ports.iter().any(|p| p.cable == 1 && p.end == 1), "{ports:?}");
+        // nor one seen less far along the route than the lost cable
+        let short = cable_of(
+            "C1",
+            &along(&[[0.2, -4.0], [0.2, 0.7]], -0.5),
+            [0.0, -1.0, 0.0],
+            [0.0, 1.0, 0.0],
+        );
+        let ports = scan_ports(&ARM, &[short, lost.clone()]);
+        assert!(ports.iter().any(|p| p.cable == 0 && p.end == 1), "{ports:?}");
+        assert!(!ports.iter().any(|p| p.cable == 1 && p.end == 1), "{ports:?}");
+        // nor one whose port is more than a duct bank away from where the end meets the wall
+        let wide: [[f64; 2]; 4] = [[-1.0, -4.0], [1.0, -4.0], [1.0, 4.0], [-1.0, 4.0]];
+        let far = cable_of(
+            "C1",
+            &along(&[[0.6, -4.0], [0.6, 1.0]], -0.5),
+            [0.0, -1.0, 0.0],
+            [0.0, 1.0, 0.0],
+        );
+        let lost_far = cable_of(
+            "C2",
+            &along(&[[-0.9, -0.4], [-0.5, 0.0], [-0.5, 0.8]], -0.8),
+            [-0.7, -0.7, 0.0],
+            [0.0, 1.0, 0.0],
+        );
+        let ports = scan_ports(&wide, &[far, lost_far]);
+        assert!(!ports.iter().any(|p| p.cable == 1 && p.end == 1), "{ports:?}");
     }
 }
