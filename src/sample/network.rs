@@ -582,4 +582,76 @@ mod tests {
             }
         }
     }
+
+    /// The truth is physical: a cable end whose arm faces another well (its duct leads down that
+    /// street) is linked to that well's cable. Only cables that fit nowhere in a well (their run
+    /// is split there) leave such dead ends; before session 18 a fifth of all cable ends did.
+    #[test]
+    fn cables_leaving_through_a_street_arrive_in_the_next_well() {
+        let (mut ends, mut dead) = (0usize, 0usize);
+        for (wells, seed) in [(8, 1), (10, 2), (12, 3), (10, 4), (10, 5), (20, 6)] {
+            let opts = NetworkOptions {
+                wells,
+                seed,
+                sample: SampleOptions {
+                    points: 1500,
+                    ..Default::default()
+                },
+                ..Default::default()
+            };
+            let net = generate_network(&opts).unwrap();
+            let centre = |w: &NetworkWell, pose: &Transform| {
+                let o = &w.sample.truth.outline;
+                let n = o.len() as f64;
+                let c = o
+                    .iter()
+                    .fold([0.0, 0.0], |s, p| [s[0] + p[0] / n, s[1] + p[1] / n]);
+                pose.apply_point([c[0], c[1], 0.0])
+            };
+            let poses: Vec<&Transform> = net.truth.wells.iter().map(|p| &p.scan_to_world).collect();
+            let centres: Vec<[f64; 3]> = net.wells.iter().zip(&poses).map(|(w, p)| centre(w, p)).collect();
+            let linked: std::collections::HashSet<(String, String, usize)> = net
+                .truth
+                .links
+                .iter()
+                .flat_map(|l| {
+                    [
+                        (l.well_a.clone(), l.cable_a.clone(), l.end_a),
+                        (l.well_b.clone(), l.cable_b.clone(), l.end_b),
+                    ]
+                })
+                .collect();
+            let mut net_dead = 0;
+            let mut net_ends = 0;
+            for (i, w) in net.wells.iter().enumerate() {
+                let t = &w.sample.truth;
+                for c in &t.cables {
+                    for (k, &arm) in c.arms.iter().enumerate() {
+                        net_ends += 1;
+                        let d = poses[i].apply_direction([
+                            t.arms[arm].direction[0],
+                            t.arms[arm].direction[1],
+                            0.0,
+                        ]);
+                        // a well down this arm's street
+                        let faces_a_well = (0..net.wells.len()).any(|j| {
+                            let v = [centres[j][0] - centres[i][0], centres[j][1] - centres[i][1]];
+                            let l = v[0].hypot(v[1]);
+                            j != i && l < 80.0 && (v[0] * d[0] + v[1] * d[1]) > l * 20f64.to_radians().cos()
+                        });
+                        if faces_a_well && !linked.contains(&(w.id.clone(), c.id.clone(), k)) {
+                            net_dead += 1;
+                        }
+                    }
+                }
+            }
+            assert!(
+                net_dead * 10 <= net_ends,
+                "seed {seed}: {net_dead} dead ends of {net_ends}"
+            );
+            ends += net_ends;
+            dead += net_dead;
+        }
+        assert!(dead * 20 <= ends, "{dead} dead ends of {ends} cable ends");
+    }
 }
