@@ -456,13 +456,13 @@ const STRAIGHT_BUNDLE_DEG: f64 = 5.0;
 /// reaches 3 × the straight stretch seen): continued straight to the wall, up to
 /// [`PORT_MAX_EXTRAPOLATION`], when another cable's port (at its wall or continued straight
 /// to it) faces the same way within [`STRAIGHT_BUNDLE_DEG`] and lies within [`BANK_WIDTH`] of where
-/// the continuation meets the wall: the same duct bank. `ports`: the other cables' ports (position,
-/// direction). The height is kept (cables keep their rack level). Returns the port as
+/// the continuation meets the wall: the same duct bank. `ports`: the other cables' ports (as
+/// [`port_position`] gives them: position, unseen length, direction). The height is kept (cables keep their rack level). Returns the port as
 /// [`port_position`] does.
 fn go_on_with_bundle(
     contour: &[[f64; 2]],
     e: &crate::pipeline::types::CableEnd,
-    ports: &[([f64; 3], f64, [f64; 3])],
+    ports: &[PortAt],
 ) -> Option<PortAt> {
     let p = [e.point[0], e.point[1]];
     let h = e.direction[0].hypot(e.direction[1]);
@@ -583,12 +583,13 @@ pub fn scan_ports(contour: &[[f64; 2]], cables: &[crate::pipeline::types::Cable]
                 // tee): the end's own continuation (or none, when the straight stretch seen is
                 // too short to continue that far) stands, as it does where the bundle goes on
                 // straight.
-                let straight_is_a_route = direct
+                let other_ports: Vec<PortAt> = direct
                     .iter()
                     .enumerate()
                     .filter(|(j, _)| *j != ci)
-                    .flat_map(|(_, d)| d.iter().flatten())
-                    .any(|(_, _, d)| same_heading(*d, e.direction));
+                    .flat_map(|(_, d)| d.iter().flatten().copied())
+                    .collect();
+                let straight_is_a_route = other_ports.iter().any(|(_, _, d)| same_heading(*d, e.direction));
                 let followed = (!straight_is_a_route)
                     .then(|| follow_bundle(&contour, &others, &c.centerline, k, e.point, e.direction))
                     .flatten()
@@ -617,13 +618,7 @@ pub fn scan_ports(contour: &[[f64; 2]], cables: &[crate::pipeline::types::Cable]
                 if let Some(f) = followed {
                     port = Some((f.position, f.direction, seen_unseen(e) + f.length));
                 } else if port.is_none() && straight_is_a_route {
-                    let ports: Vec<([f64; 3], f64, [f64; 3])> = direct
-                        .iter()
-                        .enumerate()
-                        .filter(|(j, _)| *j != ci)
-                        .flat_map(|(_, d)| d.iter().flatten().map(|&(p, u, dir)| (p, u, dir)))
-                        .collect();
-                    port = go_on_with_bundle(&contour, e, &ports).map(|(p, unseen, d)| (p, d, unseen));
+                    port = go_on_with_bundle(&contour, e, &other_ports).map(|(p, unseen, d)| (p, d, unseen));
                 }
             }
             if let Some((position, direction, unseen)) = port {

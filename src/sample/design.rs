@@ -367,6 +367,12 @@ fn place_neck_and_ladder(d: &mut Design, rng: &mut Rng) {
     }
 }
 
+/// True when a cable of radius `r` through `p` cuts into the bracket `bx` (2 mm of contact allowed:
+/// rack cables rest on the arms).
+fn bracket_blocks(bx: &Aabb, p: V3, r: f64) -> bool {
+    bx.distance(p) < r - 0.002
+}
+
 /// True when a cable of radius `r` along `pts` keeps clear of every ladder rail and rung.
 fn ladder_clear(d: &Design, pts: &[V3], r: f64) -> bool {
     d.ladder
@@ -886,7 +892,7 @@ fn accept_among(d: &Design, route: &Route, partner: Option<usize>, clutter: bool
         } else if d.outline.signed_distance(q) < r - 1e-6 {
             return None;
         }
-        if clutter && d.bracket_boxes.iter().any(|bx| bx.distance(*p) < r - 0.002) {
+        if clutter && d.bracket_boxes.iter().any(|bx| bracket_blocks(bx, *p, r)) {
             return None;
         }
     }
@@ -1377,7 +1383,7 @@ pub fn place_fixed_cables(d: &mut Design, specs: &[CableSpec], seed: u64) -> Vec
                         d.ladder.clear();
                     }
                     d.bracket_boxes
-                        .retain(|bx| c.points.iter().all(|p| bx.distance(*p) >= sp.radius - 0.002));
+                        .retain(|bx| !c.points.iter().any(|p| bracket_blocks(bx, *p, sp.radius)));
                     got = Some(d.cables.len());
                     d.cables.push(c);
                     break 'fallback;

@@ -245,19 +245,23 @@ pub fn generate_network(opts: &NetworkOptions) -> Result<Network> {
     // per node: list of (entry quarter, exit quarter, lateral entry, lateral exit, height entry, height exit, run index)
     let mut passes: Vec<Vec<Pass>> = vec![Vec::new(); nodes.len()];
     let mut edge_use: HashMap<(usize, usize), usize> = HashMap::new(); // (node, quarter) -> slots used
-                                                                       // node j, entered through quarter `from`, has an exit left (a stub, or a street with a free slot)
+                                                                       // the well across the street leaving node j through quarter q, and the street's duct-bank key
+                                                                       // (from its lower-numbered end, shared by both ends)
+    let street = |j: usize, q: usize| {
+        let (dx, dy) = DIRS[q];
+        let o = at[&(nodes[j].cell.0 + dx, nodes[j].cell.1 + dy)];
+        (o, if j < o { (j, q) } else { (o, (q + 2) % 4) })
+    };
+    let free = |key: (usize, usize), edge_use: &HashMap<(usize, usize), usize>| {
+        edge_use.get(&key).copied().unwrap_or(0) < SLOTS.len()
+    };
+    // node j, entered through quarter `from`, has an exit left (a stub, or a street with a free slot)
     let has_way_on = |j: usize, from: usize, edge_use: &HashMap<(usize, usize), usize>| {
         let n = &nodes[j];
         n.stubs.iter().any(|&q| q != from)
-            || n.edges.iter().any(|&q| {
-                if q == from {
-                    return false;
-                }
-                let (dx, dy) = DIRS[q];
-                let o = at[&(n.cell.0 + dx, n.cell.1 + dy)];
-                let key = if j < o { (j, q) } else { (o, (q + 2) % 4) };
-                edge_use.get(&key).copied().unwrap_or(0) < SLOTS.len()
-            })
+            || n.edges
+                .iter()
+                .any(|&q| q != from && free(street(j, q).1, edge_use))
     };
     let leaves: Vec<usize> = (0..nodes.len()).filter(|&i| !nodes[i].stubs.is_empty()).collect();
     let n_runs = (nodes.len() / 2 + 2).min(3 * leaves.len());
@@ -286,18 +290,11 @@ pub fn generate_network(opts: &NetworkOptions) -> Result<Network> {
                     if !n.edges.contains(&q) {
                         return true;
                     }
-                    // the street's duct bank, keyed from its lower-numbered end as below
-                    let (dx, dy) = DIRS[q];
-                    let other = at[&(n.cell.0 + dx, n.cell.1 + dy)];
-                    let key = if cur < other {
-                        (cur, q)
-                    } else {
-                        (other, (q + 2) % 4)
-                    };
-                    edge_use.get(&key).copied().unwrap_or(0) < SLOTS.len()
-                        // and the next well has a way on (a stub or a street with a free duct):
-                        // a cable that enters a well must leave it, not end inside its duct
-                        && has_way_on(other, (q + 2) % 4, &edge_use)
+                    // a free duct on the street, and the next well has a way on (a stub or a
+                    // street with a free duct): a cable that enters a well must leave it, not
+                    // end inside its duct
+                    let (other, key) = street(cur, q);
+                    free(key, &edge_use) && has_way_on(other, (q + 2) % 4, &edge_use)
                 })
                 .collect();
             if exits.is_empty() {
@@ -319,14 +316,8 @@ pub fn generate_network(opts: &NetworkOptions) -> Result<Network> {
             if !n.edges.contains(&exit) || visit.len() >= 6 * MAX_RUN_WELLS {
                 break;
             }
-            let (dx, dy) = DIRS[exit];
-            let next = at[&(n.cell.0 + dx, n.cell.1 + dy)];
             // the duct bank slot on this street (shared by both ends)
-            let key = if cur < next {
-                (cur, exit)
-            } else {
-                (next, (exit + 2) % 4)
-            };
+            let (next, key) = street(cur, exit);
             let k = edge_use.entry(key).or_insert(0);
             let slot = SLOTS[*k];
             *k += 1;
@@ -561,19 +552,24 @@ mod tests {
 
     /// Big networks route more runs along one street than its duct bank has slots: those runs
     /// must turn elsewhere or end, not index past the bank (this panicked at 20+ wells).
+    /// A network of sparse scans (the generator's logic does not depend on the point count).
+    fn sparse_network(wells: usize, seed: u64) -> Network {
+        generate_network(&NetworkOptions {
+            wells,
+            seed,
+            sample: SampleOptions {
+                points: 1500,
+                ..Default::default()
+            },
+            ..Default::default()
+        })
+        .unwrap()
+    }
+
     #[test]
     fn large_networks_keep_within_the_duct_banks() {
         for (wells, seed) in [(20, 1), (50, 2), (100, 3)] {
-            let opts = NetworkOptions {
-                wells,
-                seed,
-                sample: SampleOptions {
-                    points: 1500,
-                    ..Default::default()
-                },
-                ..Default::default()
-            };
-            let net = generate_network(&opts).unwrap();
+            let net = sparse_network(wells, seed);
             assert_eq!(net.wells.len(), wells);
             assert!(!net.truth.runs.is_empty());
             // every duct joins two distinct wells
@@ -590,16 +586,7 @@ mod tests {
     fn cables_leaving_through_a_street_arrive_in_the_next_well() {
         let (mut ends, mut dead) = (0usize, 0usize);
         for (wells, seed) in [(8, 1), (10, 2), (12, 3), (10, 4), (10, 5), (20, 6)] {
-            let opts = NetworkOptions {
-                wells,
-                seed,
-                sample: SampleOptions {
-                    points: 1500,
-                    ..Default::default()
-                },
-                ..Default::default()
-            };
-            let net = generate_network(&opts).unwrap();
+            let net = sparse_network(wells, seed);
             let centre = |w: &NetworkWell, pose: &Transform| {
                 let o = &w.sample.truth.outline;
                 let n = o.len() as f64;
