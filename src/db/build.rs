@@ -67,6 +67,13 @@ const EXTRAPOLATION_CHORD: f64 = 0.6;
 const EXTRAPOLATION_PER_STRAIGHT: f64 = 3.0;
 /// Off-line distance (m) that ends the straight stretch before a cable end.
 const STRAIGHT_TOLERANCE: f64 = 0.05;
+/// A continuation longer than this (plan metres) must meet its wall within [`OBLIQUE_DEG`] of
+/// square to make a port.
+const OBLIQUE_UNSEEN: f64 = 1.0;
+const OBLIQUE_DEG: f64 = 30.0;
+/// Share of two cables' radii their ports' axes must be apart not to overlap (a little under 1 for
+/// the radii's and positions' errors).
+const OVERLAP_SHARE: f64 = 0.9;
 
 /// First crossing of the ray p + t·d (t > 0, plan, d unit) with the closed polygon: t.
 pub(crate) fn ray_to_boundary(poly: &[[f64; 2]], p: [f64; 2], d: [f64; 2]) -> Option<f64> {
@@ -222,9 +229,16 @@ fn port_position(
                     dir,
                 )
             };
-            let dir = s_bend_direction(contour, centerline, end, straight, [p[0], p[1]], dh, edge)
-                .map_or(e.direction, |u| [u[0], u[1], 0.0]);
-            (t <= reach).then(|| port(dh, t, dir))
+            let square_dir = s_bend_direction(contour, centerline, end, straight, [p[0], p[1]], dh, edge);
+            let dir = square_dir.map_or(e.direction, |u| [u[0], u[1], 0.0]);
+            // Ducts leave their walls square: a long continuation meeting its wall far off square
+            // (and not an S-bend's diagonal, whose cable turns back square before its duct) is a
+            // cable that turns somewhere unseen before its duct (round a bend, on from a lane
+            // change seen too little to tell), and where it enters the scan does not say.
+            let oblique = square_dir.is_none()
+                && t > OBLIQUE_UNSEEN
+                && squareness(contour, dh, edge) < OBLIQUE_DEG.to_radians().cos();
+            (t <= reach && !oblique).then(|| port(dh, t, dir))
         });
     extrapolated.or(e.wall.map(|_| (p, seen_unseen, e.direction)))
 }
@@ -266,15 +280,29 @@ fn s_bend_direction(
     if !(S_BEND_TURN[0]..=S_BEND_TURN[1]).contains(&turn) {
         return None;
     }
-    let square = |d: [f64; 2], i: usize| {
-        let (a, b) = (contour[i], contour[(i + 1) % contour.len()]);
-        let e = [b[0] - a[0], b[1] - a[1]];
-        let el = e[0].hypot(e[1]).max(1e-12);
-        // |cos| of the angle to the wall's normal
-        (d[0] * e[1] - d[1] * e[0]).abs() / el
-    };
+    // A lane change leaves a straight lane: where the scan saw the stretch before that one, it
+    // goes the same way. Turning on (the middle of a corner's bend, its chord 10°–40° off the end)
+    // the cable is finishing a turn, not coming back to its lane.
+    if let Some(a2) = at(straight + 2.0 * S_BEND_SPAN) {
+        let w = [a1[0] - a2[0], a1[1] - a2[1]];
+        let wl = w[0].hypot(w[1]);
+        if wl >= 0.5 * S_BEND_SPAN
+            && (u[0] * w[0] + u[1] * w[1]) / wl < S_BEND_TURN[0].to_radians().cos()
+        {
+            return None;
+        }
+    }
     let (_, edge0) = ray_hit(contour, p, u)?;
-    (square(u, edge0) > square(dh, edge) + 1e-9).then_some(u)
+    (squareness(contour, u, edge0) > squareness(contour, dh, edge) + 1e-9).then_some(u)
+}
+
+/// |cos| of the angle between the plan direction `d` (unit) and the normal of the outline's edge
+/// `i`: 1 for a direction square to that wall.
+fn squareness(contour: &[[f64; 2]], d: [f64; 2], i: usize) -> f64 {
+    let (a, b) = (contour[i], contour[(i + 1) % contour.len()]);
+    let e = [b[0] - a[0], b[1] - a[1]];
+    let el = e[0].hypot(e[1]).max(1e-12);
+    (d[0] * e[1] - d[1] * e[0]).abs() / el
 }
 const NECK_SEGMENTS: usize = 32;
 
@@ -632,7 +660,33 @@ pub fn scan_ports(contour: &[[f64; 2]], cables: &[crate::pipeline::types::Cable]
             }
         }
     }
-    out
+    drop_overlapping_guesses(cables, out)
+}
+
+/// Two cables cannot enter a wall with their axes closer than their two radii. Where two ports
+/// overlap so, the one continued farther over cable the scan did not see (more than
+/// [`super::bundle::MAX_GUIDE_UNSEEN`]) is the wrong guess — a cable lost where it rose over
+/// another, continued at that height into the other's duct — and is dropped; two ports the scan
+/// saw both stay.
+fn drop_overlapping_guesses(cables: &[crate::pipeline::types::Cable], ports: Vec<ScanPort>) -> Vec<ScanPort> {
+    let overlaps = |a: &ScanPort, b: &ScanPort| {
+        a.cable != b.cable
+            && norm3([
+                a.position[0] - b.position[0],
+                a.position[1] - b.position[1],
+                a.position[2] - b.position[2],
+            ]) < OVERLAP_SHARE * (cables[a.cable].radius + cables[b.cable].radius)
+    };
+    let wrong: Vec<bool> = ports
+        .iter()
+        .map(|a| {
+            a.unseen > super::bundle::MAX_GUIDE_UNSEEN
+                && ports.iter().any(|b| {
+                    overlaps(a, b) && (b.unseen, b.cable, b.end) < (a.unseen, a.cable, a.end)
+                })
+        })
+        .collect();
+    ports.into_iter().zip(wrong).filter(|(_, w)| !w).map(|(p, _)| p).collect()
 }
 
 /// Builds the georeferenced records of one well.
@@ -855,22 +909,60 @@ mod tests {
             d[0].abs() < 5f64.to_radians().sin() && d[1] > 0.99,
             "within 5° of square: {d:?}"
         );
-        // a long straight diagonal is no S-bend: its own direction stands
-        let mut c: Vec<[f64; 3]> = (0..=20).map(|i| [-0.6, -2.0 + 0.05 * i as f64, -0.5]).collect();
-        // (up to y = -1, then 1.2 m of diagonal)
-        let start = *c.last().unwrap();
-        c.extend((1..=24).map(|i| {
-            [
-                start[0] + 0.05 * i as f64 * a.sin(),
-                start[1] + 0.05 * i as f64 * a.cos(),
-                -0.5,
-            ]
-        }));
+        // a long straight diagonal is no S-bend: its own direction stands (it meets the end wall
+        // 25° off square)
+        let diagonal = |y0: f64| {
+            let mut c: Vec<[f64; 3]> = (0..=20).map(|i| [-0.6, y0 + 0.05 * i as f64, -0.5]).collect();
+            // (up to y0 + 1, then 1.2 m of diagonal)
+            let start = *c.last().unwrap();
+            c.extend((1..=24).map(|i| {
+                [
+                    start[0] + 0.05 * i as f64 * a.sin(),
+                    start[1] + 0.05 * i as f64 * a.cos(),
+                    -0.5,
+                ]
+            }));
+            c
+        };
+        let c = diagonal(0.5);
         let e = CableEnd {
             point: *c.last().unwrap(),
             ..e
         };
-        let (_, _, d) = port_position(&ARM, &c, 1, &e).unwrap();
+        let (p, _, d) = port_position(&ARM, &c, 1, &e).unwrap();
+        assert!((p[1] - 4.0).abs() < 1e-9, "{p:?}");
+        assert_eq!(d, e.direction);
+        // The same diagonal 2.5 m lower down the arm would meet the side wall 65° off square,
+        // 1.9 m on: a cable that must turn again before its duct, somewhere unseen. No port.
+        let c = diagonal(-2.0);
+        let e = CableEnd {
+            point: *c.last().unwrap(),
+            ..e
+        };
+        assert_eq!(port_position(&ARM, &c, 1, &e), None);
+    }
+
+    #[test]
+    fn a_cable_lost_halfway_round_a_corner_is_no_s_bend() {
+        // 1M network seed 3 W-001, a corner well: along the first arm (+x) for 2 m, then round a
+        // 1.2 m bend towards the second (+y), lost 65° into it. The chord over the stretch before
+        // its last straight-looking piece is 10°-40° off the end, as on an S-bend's diagonal, and
+        // meets the outer wall more squarely; but the cable was turning before that too: it is
+        // finishing a turn, and its own direction stands.
+        let room = [[-3.0, -1.6], [1.6, -1.6], [1.6, 3.0], [0.4, 3.0], [0.4, -0.4], [-3.0, -0.4]];
+        let mut c: Vec<[f64; 3]> = (0..=40).map(|i| [-2.0 + 0.05 * i as f64, -1.0, -0.5]).collect();
+        c.extend((1..=26).map(|i| {
+            let t = (2.5 * i as f64).to_radians();
+            [1.2 * t.sin(), -1.0 + 1.2 * (1.0 - t.cos()), -0.5]
+        }));
+        let t = 65f64.to_radians();
+        let e = CableEnd {
+            point: *c.last().unwrap(),
+            wall: None,
+            direction: [t.cos(), t.sin(), 0.0],
+            unseen: 0.0,
+        };
+        let (_, _, d) = port_position(&room, &c, 1, &e).unwrap();
         assert_eq!(d, e.direction);
     }
 
@@ -888,6 +980,40 @@ mod tests {
             centerline: pts.to_vec(),
             ends: vec![end(pts[0], da), end(*pts.last().unwrap(), db)],
         }
+    }
+
+    #[test]
+    fn a_guess_in_another_cables_duct_is_dropped() {
+        // 1M network seed 1 W-001: a 21 mm cable lost where it rose over a 27 mm one, continued
+        // 3 m at that height, lands 4 cm from the other's port: axes closer than the two radii.
+        let seen = cable_of("C1", &[[0.2, 0.0, -0.6], [0.2, 3.9, -0.6]], [0.0, -1.0, 0.0], [0.0, 1.0, 0.0]);
+        let lost = crate::pipeline::types::Cable {
+            radius: 0.021,
+            ..cable_of("C2", &[[0.3, -3.9, -0.9], [0.3, 0.9, -0.6]], [0.0, -1.0, 0.0], [0.0, 1.0, 0.0])
+        };
+        let at = |cable, end, x: f64, y: f64, z, unseen| ScanPort {
+            cable,
+            end,
+            position: [x, y, z],
+            direction: [0.0, if y > 0.0 { 1.0 } else { -1.0 }, 0.0],
+            unseen,
+        };
+        let ports = vec![
+            at(0, 0, 0.2, -4.0, -0.6, 0.1),
+            at(0, 1, 0.2, 4.0, -0.6, 1.1),
+            at(1, 0, 0.3, -4.0, -0.9, 0.1),
+            at(1, 1, 0.232, 4.0, -0.576, 3.0),
+        ];
+        let kept = drop_overlapping_guesses(&[seen.clone(), lost.clone()], ports.clone());
+        assert_eq!(kept, [ports[0], ports[1], ports[2]]);
+        // 6 cm apart (more than 30 + 21 mm) both stay; and so do two the scan saw reach the wall
+        let mut apart = ports.clone();
+        apart[3].position = [0.26, 4.0, -0.6];
+        assert_eq!(drop_overlapping_guesses(&[seen.clone(), lost.clone()], apart.clone()), apart);
+        let mut both_seen = ports.clone();
+        both_seen[1].unseen = 0.05;
+        both_seen[3].unseen = 0.3;
+        assert_eq!(drop_overlapping_guesses(&[seen, lost], both_seen.clone()), both_seen);
     }
 
     #[test]

@@ -208,6 +208,8 @@ pub const MIN_BRIDGED_BEND: f64 = 0.3;
 const UNLIKE_RADII: f64 = 0.2;
 /// Gaps (m) from which the ends' tangents measure the bend's radius well enough for that test.
 const MIN_BEND_GAP: f64 = 0.15;
+/// Half the S excess (°) up to which an S-shaped bridge is put down to the ends' tangent errors.
+const MIN_S_ANGLE: f64 = 20.0;
 
 /// The compatibility cost of bridging end `a` (position, outward tangent, radius) to end `b`, or
 /// `None` when they cannot be one cable.
@@ -240,6 +242,21 @@ fn bridge_cost(pa: V3, ta: V3, ra: f64, pb: V3, tb: V3, rb: f64, max_gap: f64, h
     if d > MIN_BEND_GAP
         && d < 2.0 * MIN_BRIDGED_BEND * (0.5 * turn).sin()
         && (ra - rb).abs() > UNLIKE_RADII * ra.max(rb)
+    {
+        return None;
+    }
+    // The angles to the chord add up to more than the turn when the bridge is an S (the far end
+    // offset sideways or up from the near end's line, the directions nearly parallel): two bends
+    // of radius about d / (4 sin s), with s half the excess. Tighter than a cable bends is two
+    // cables side by side, or one crossing over another (one lost where the other comes into view).
+    let s_half = 0.5 * (a1 + a2 - turn);
+    // Only where the far end lies clear of the near one's line by more than the two radii (two
+    // cables could lie there side by side); closer, the S is the ends' tangent errors.
+    let offset = d * a1.min(a2).sin();
+    if d > MIN_BEND_GAP
+        && s_half > MIN_S_ANGLE.to_radians()
+        && offset > ra + rb
+        && d < 4.0 * MIN_BRIDGED_BEND * s_half.sin()
     {
         return None;
     }
@@ -440,6 +457,27 @@ mod tests {
         assert!(bridge_cost([0.0; 3], ta, 0.028, q, tb, 0.028, 0.4, 0.025).is_some());
         let q = [-0.4, 0.4, 0.0];
         assert!(bridge_cost([0.0; 3], ta, 0.028, q, tb_of(90.0), 0.028, 0.6, 0.025).is_some());
+    }
+
+    #[test]
+    fn an_s_bridge_to_a_cable_crossing_over_is_refused() {
+        // 1M network seed 1 W-001: a 22 mm cable along -x at the floor rack, lost where another
+        // of 22 mm crossing over it comes into view 0.24 m higher and 0.24 m on, heading the same
+        // way give or take 25°: a bridge of two 0.12 m bends (an S), not one cable.
+        let ta = [-1.0, 0.0, 0.0];
+        let b = [-0.24, -0.08, 0.24];
+        let tb = [0.59, 0.79, -0.13];
+        assert!(bridge_cost([0.0; 3], ta, 0.022, b, tb, 0.022, 0.45, 0.025).is_none());
+        // A parallel S over 0.16 m, the far end 6 cm up: two cables of 22 mm could lie so, one
+        // of 50 mm not (6 cm is less than the two radii: its end tangents are off). And a smooth
+        // 25° bend over 0.35 m: bridged.
+        let a = 22f64.to_radians();
+        let b = [-0.16 * a.cos(), 0.0, 0.16 * a.sin()];
+        assert!(bridge_cost([0.0; 3], ta, 0.022, b, [1.0, 0.0, 0.0], 0.022, 0.45, 0.025).is_none());
+        assert!(bridge_cost([0.0; 3], ta, 0.05, b, [1.0, 0.0, 0.0], 0.05, 0.45, 0.025).is_some());
+        let (r, a) = (0.8, 25f64.to_radians());
+        let b = [-r * a.sin(), r * (1.0 - a.cos()), 0.0];
+        assert!(bridge_cost([0.0; 3], ta, 0.022, b, tb_of(25.0), 0.022, 0.45, 0.025).is_some());
     }
 
     fn tb_of(deg: f64) -> V3 {
