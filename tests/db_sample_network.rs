@@ -462,16 +462,19 @@ fn sample_network_links_degrade_gracefully() {
 }
 
 /// The real pipeline on the sample scans: every found link is checked against the truth through the
-/// true cable each pipeline end lies on (scan frame). Prints found/true/false; the count depends on
-/// how many cables the cables stage recovers and how close to the walls: a measurement (for the
-/// report and the demo), not an assertion.
+/// true cable each pipeline end lies on (scan frame). Prints found/true/false and why each missed
+/// link was missed. Asserted: at 1M points (the demo's density) no false link, and at least 88 of
+/// the 93 true ducts of seeds 1–3 found (of the five missed, two are one cable the scan has no
+/// point of: seed 2 W-008/c0, hidden behind the others from the single station); at 40k at least
+/// 47 of 93 and at most 10 false links (session 19's figures: a guard against regressions).
 #[test]
-#[ignore = "slow (reconstructs every well); run with --ignored for the demo's link count"]
 fn sample_network_real_pipeline() {
     use wellbim::pipeline::{reconstruct, ReconstructOptions};
     use wellbim::Progress;
     // the demo's network (4 wells), 40k points per well (the default of `wellbim sample
     // --network`) and 1M (a low-resolution terrestrial scan, the demo's density)
+    // (points, wells > 4) -> (true links found, false links, true links)
+    let mut totals: BTreeMap<usize, (usize, usize, usize)> = BTreeMap::new();
     for (seed, wells, points) in [
         (1u64, 4usize, 1_000_000usize),
         (1u64, 8usize, 40_000usize),
@@ -528,6 +531,19 @@ fn sample_network_real_pipeline() {
             "  false links {:?} at confidence {:.2?}",
             o.false_links, o.false_confidence
         );
+        if points >= 1_000_000 {
+            assert!(
+                o.false_links.is_empty(),
+                "seed {seed}, {wells} wells, 1M points: false links {:?}",
+                o.false_links
+            );
+        }
+        if wells > 4 {
+            let t = totals.entry(points).or_default();
+            t.0 += o.found - o.false_links.len();
+            t.1 += o.false_links.len();
+            t.2 += o.truth;
+        }
         let mut tc = o.true_confidence.clone();
         tc.sort_by(f64::total_cmp);
         println!(
@@ -576,6 +592,14 @@ fn sample_network_real_pipeline() {
             }
         }
     }
+    println!("totals (points -> true found, false, true): {totals:?}");
+    let (found, _, truth) = totals[&1_000_000];
+    assert!(truth == 93 && found >= 88, "1M: {found} of {truth} true links");
+    let (found, false_links, truth) = totals[&40_000];
+    assert!(
+        truth == 93 && found >= 47 && false_links <= 10,
+        "40k: {found} of {truth} true links, {false_links} false"
+    );
 }
 
 /// Why the true port `t` (`WELL/CABLE:a|b`) has no pipeline port: a cable end matched it but
