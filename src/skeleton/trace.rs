@@ -248,10 +248,10 @@ fn bridge_cost(pa: V3, ta: V3, ra: f64, pb: V3, tb: V3, rb: f64, max_gap: f64, h
     // The angles to the chord add up to more than the turn when the bridge is an S (the far end
     // offset sideways or up from the near end's line, the directions nearly parallel): two bends
     // of radius about d / (4 sin s), with s half the excess. Tighter than a cable bends is two
-    // cables side by side, or one crossing over another (one lost where the other comes into view).
+    // cables side by side, or one crossing over another (one lost where the other comes into
+    // view) — where the far end lies clear of the near one's line by more than the two radii, so
+    // that two cables could lie there; closer, the S is the ends' tangent errors.
     let s_half = 0.5 * (a1 + a2 - turn);
-    // Only where the far end lies clear of the near one's line by more than the two radii (two
-    // cables could lie there side by side); closer, the S is the ends' tangent errors.
     let offset = d * a1.min(a2).sin();
     if d > MIN_BEND_GAP
         && s_half > MIN_S_ANGLE.to_radians()
@@ -461,12 +461,13 @@ mod tests {
 
     #[test]
     fn an_s_bridge_to_a_cable_crossing_over_is_refused() {
-        // 1M network seed 1 W-001: a 22 mm cable along -x at the floor rack, lost where another
-        // of 22 mm crossing over it comes into view 0.24 m higher and 0.24 m on, heading the same
-        // way give or take 25°: a bridge of two 0.12 m bends (an S), not one cable.
+        // 1M network seed 1 W-001 (turned so that the near end runs along -x): a 22 mm cable at
+        // the floor rack, lost where another of 22 mm crossing over it comes into view 0.24 m
+        // higher and 0.24 m on, heading 26° off: 45° and 47° to the chord, a bridge of two 0.16 m
+        // bends (an S), not one cable.
         let ta = [-1.0, 0.0, 0.0];
-        let b = [-0.24, -0.08, 0.24];
-        let tb = [0.59, 0.79, -0.13];
+        let b = [-0.244, 0.042, 0.237];
+        let tb = [0.892, 0.419, -0.13];
         assert!(bridge_cost([0.0; 3], ta, 0.022, b, tb, 0.022, 0.45, 0.025).is_none());
         // A parallel S over 0.16 m, the far end 6 cm up: two cables of 22 mm could lie so, one
         // of 50 mm not (6 cm is less than the two radii: its end tangents are off). And a smooth
