@@ -286,9 +286,7 @@ fn s_bend_direction(
     if let Some(a2) = at(straight + 2.0 * S_BEND_SPAN) {
         let w = [a1[0] - a2[0], a1[1] - a2[1]];
         let wl = w[0].hypot(w[1]);
-        if wl >= 0.5 * S_BEND_SPAN
-            && (u[0] * w[0] + u[1] * w[1]) / wl < S_BEND_TURN[0].to_radians().cos()
-        {
+        if wl >= 0.5 * S_BEND_SPAN && (u[0] * w[0] + u[1] * w[1]) / wl < S_BEND_TURN[0].to_radians().cos() {
             return None;
         }
     }
@@ -681,12 +679,17 @@ fn drop_overlapping_guesses(cables: &[crate::pipeline::types::Cable], ports: Vec
         .iter()
         .map(|a| {
             a.unseen > super::bundle::MAX_GUIDE_UNSEEN
-                && ports.iter().any(|b| {
-                    overlaps(a, b) && (b.unseen, b.cable, b.end) < (a.unseen, a.cable, a.end)
-                })
+                && ports
+                    .iter()
+                    .any(|b| overlaps(a, b) && (b.unseen, b.cable, b.end) < (a.unseen, a.cable, a.end))
         })
         .collect();
-    ports.into_iter().zip(wrong).filter(|(_, w)| !w).map(|(p, _)| p).collect()
+    ports
+        .into_iter()
+        .zip(wrong)
+        .filter(|(_, w)| !w)
+        .map(|(p, _)| p)
+        .collect()
 }
 
 /// Builds the georeferenced records of one well.
@@ -949,7 +952,14 @@ mod tests {
         // its last straight-looking piece is 10°-40° off the end, as on an S-bend's diagonal, and
         // meets the outer wall more squarely; but the cable was turning before that too: it is
         // finishing a turn, and its own direction stands.
-        let room = [[-3.0, -1.6], [1.6, -1.6], [1.6, 3.0], [0.4, 3.0], [0.4, -0.4], [-3.0, -0.4]];
+        let room = [
+            [-3.0, -1.6],
+            [1.6, -1.6],
+            [1.6, 3.0],
+            [0.4, 3.0],
+            [0.4, -0.4],
+            [-3.0, -0.4],
+        ];
         let mut c: Vec<[f64; 3]> = (0..=40).map(|i| [-2.0 + 0.05 * i as f64, -1.0, -0.5]).collect();
         c.extend((1..=26).map(|i| {
             let t = (2.5 * i as f64).to_radians();
@@ -986,10 +996,20 @@ mod tests {
     fn a_guess_in_another_cables_duct_is_dropped() {
         // 1M network seed 1 W-001: a 21 mm cable lost where it rose over a 27 mm one, continued
         // 3 m at that height, lands 4 cm from the other's port: axes closer than the two radii.
-        let seen = cable_of("C1", &[[0.2, 0.0, -0.6], [0.2, 3.9, -0.6]], [0.0, -1.0, 0.0], [0.0, 1.0, 0.0]);
+        let seen = cable_of(
+            "C1",
+            &[[0.2, 0.0, -0.6], [0.2, 3.9, -0.6]],
+            [0.0, -1.0, 0.0],
+            [0.0, 1.0, 0.0],
+        );
         let lost = crate::pipeline::types::Cable {
             radius: 0.021,
-            ..cable_of("C2", &[[0.3, -3.9, -0.9], [0.3, 0.9, -0.6]], [0.0, -1.0, 0.0], [0.0, 1.0, 0.0])
+            ..cable_of(
+                "C2",
+                &[[0.3, -3.9, -0.9], [0.3, 0.9, -0.6]],
+                [0.0, -1.0, 0.0],
+                [0.0, 1.0, 0.0],
+            )
         };
         let at = |cable, end, x: f64, y: f64, z, unseen| ScanPort {
             cable,
@@ -1009,11 +1029,17 @@ mod tests {
         // 6 cm apart (more than 30 + 21 mm) both stay; and so do two the scan saw reach the wall
         let mut apart = ports.clone();
         apart[3].position = [0.26, 4.0, -0.6];
-        assert_eq!(drop_overlapping_guesses(&[seen.clone(), lost.clone()], apart.clone()), apart);
+        assert_eq!(
+            drop_overlapping_guesses(&[seen.clone(), lost.clone()], apart.clone()),
+            apart
+        );
         let mut both_seen = ports.clone();
         both_seen[1].unseen = 0.05;
         both_seen[3].unseen = 0.3;
-        assert_eq!(drop_overlapping_guesses(&[seen, lost], both_seen.clone()), both_seen);
+        assert_eq!(
+            drop_overlapping_guesses(&[seen, lost], both_seen.clone()),
+            both_seen
+        );
     }
 
     #[test]
