@@ -669,11 +669,8 @@ pub fn scan_ports(contour: &[[f64; 2]], cables: &[crate::pipeline::types::Cable]
 fn drop_overlapping_guesses(cables: &[crate::pipeline::types::Cable], ports: Vec<ScanPort>) -> Vec<ScanPort> {
     let overlaps = |a: &ScanPort, b: &ScanPort| {
         a.cable != b.cable
-            && norm3([
-                a.position[0] - b.position[0],
-                a.position[1] - b.position[1],
-                a.position[2] - b.position[2],
-            ]) < OVERLAP_SHARE * (cables[a.cable].radius + cables[b.cable].radius)
+            && crate::skeleton::geom::dist(a.position, b.position)
+                < OVERLAP_SHARE * (cables[a.cable].radius + cables[b.cable].radius)
     };
     let wrong: Vec<bool> = ports
         .iter()
