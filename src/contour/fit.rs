@@ -129,10 +129,18 @@ const LINE_TRIM_CUT: f64 = 2.5;
 /// A line fitted robustly: [`LINE_TRIM_ROUNDS`] rounds of dropping points beyond
 /// [`LINE_TRIM_CUT`] robust sigmas (at least `floor`) and refitting the rest.
 pub(crate) fn fit_line_robust(pts: &[[f64; 2]], hint: [f64; 2], floor: f64) -> Option<Line> {
-    let (mut line, _) = fit_line(pts, Some(hint))?;
+    let (start, _) = fit_line(pts, Some(hint))?;
+    trim_line(pts, start, hint, floor).map(|(line, _)| line)
+}
+
+/// The trimming of [`fit_line_robust`] from `line`, with the median absolute residual of all
+/// `pts` from the result.
+fn trim_line(pts: &[[f64; 2]], mut line: Line, hint: [f64; 2], floor: f64) -> Option<(Line, f64)> {
     let mut keep: Vec<[f64; 2]> = Vec::with_capacity(pts.len());
+    let mut res: Vec<f64> = Vec::with_capacity(pts.len());
     for _ in 0..LINE_TRIM_ROUNDS {
-        let mut res: Vec<f64> = pts.iter().map(|p| line.side(*p)).collect();
+        res.clear();
+        res.extend(pts.iter().map(|p| line.side(*p)));
         let cut = (LINE_TRIM_CUT * 1.4826 * mad(&mut res)).max(floor);
         keep.clear();
         keep.extend(pts.iter().filter(|p| line.side(**p).abs() <= cut));
@@ -141,7 +149,43 @@ pub(crate) fn fit_line_robust(pts: &[[f64; 2]], hint: [f64; 2], floor: f64) -> O
         }
         line = fit_line(&keep, Some(hint))?.0;
     }
-    Some(line)
+    res.clear();
+    res.extend(pts.iter().map(|p| line.side(*p)));
+    Some((line, mad(&mut res)))
+}
+
+/// The line of [`fit_line_robust`] started from the least-squares line of all the points and from
+/// that of each third of them along it: the one with the smallest median absolute residual. From
+/// the first fit alone the trimming is stuck where a clump off the wall at one end of the points
+/// (a bracket, a cable at the start of a notch: a fifth of them 3 cm out) tilts that fit: the
+/// residuals along the wall grow to a centimetre at the ends, the cut widens with them and keeps
+/// the clump, and the wall looks bent. A third of the points is mostly on the wall, and its line
+/// is the wall's. (Only for asking whether points are straight: on a sparse wall a dense clump
+/// can hold a third and win.)
+pub(crate) fn fit_line_restarted(pts: &[[f64; 2]], hint: [f64; 2], floor: f64) -> Option<Line> {
+    let (start, _) = fit_line(pts, Some(hint))?;
+    let mut best = trim_line(pts, start, hint, floor)?;
+    let mut by_t: Vec<(f64, [f64; 2])> = pts.iter().map(|p| (start.at(*p), *p)).collect();
+    by_t.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let third = by_t.len() / 3;
+    if third < 2 {
+        return Some(best.0);
+    }
+    let mut part: Vec<[f64; 2]> = Vec::with_capacity(by_t.len() - 2 * third);
+    for k in 0..3 {
+        let hi = if k == 2 { by_t.len() } else { (k + 1) * third };
+        part.clear();
+        part.extend(by_t[k * third..hi].iter().map(|(_, p)| *p));
+        let Some((from, _)) = fit_line(&part, Some(hint)) else {
+            continue;
+        };
+        if let Some(cand) = trim_line(pts, from, hint, floor) {
+            if cand.1 < best.1 {
+                best = cand;
+            }
+        }
+    }
+    Some(best.0)
 }
 
 /// A circle: centre and radius.

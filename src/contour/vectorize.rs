@@ -11,8 +11,8 @@
 //!    with a plain polygon as the fallback.
 
 use super::fit::{
-    cross, dot, fit_circle, fit_circle_robust, fit_fillet, fit_line, fit_line_robust, mad, norm, sub, Circle,
-    Line,
+    cross, dot, fit_circle, fit_circle_robust, fit_fillet, fit_line, fit_line_restarted, fit_line_robust,
+    mad, norm, sub, Circle, Line,
 };
 use super::grid::Prepared;
 use super::metrics;
@@ -464,7 +464,11 @@ const BENT_RATIO: f64 = 1.7;
 fn bent(line: &Line, pts: &[[f64; 2]], max_r: f64) -> Option<Circle> {
     let c = fit_circle_robust(pts, NOISE_FLOOR)?;
     let sigma_c = circle_sigma(&c, pts);
-    let sigma_l = line_sigma(line, pts);
+    // a clump at one end can tilt `line` so that a straight wall looks bent
+    let sigma_l = match fit_line_restarted(pts, line.d, NOISE_FLOOR) {
+        Some(alt) => line_sigma(line, pts).min(line_sigma(&alt, pts)),
+        None => line_sigma(line, pts),
+    };
     (c.r >= 0.05 && c.r <= max_r && sigma_l > NOISE_FLOOR && sigma_l > BENT_RATIO * sigma_c.max(0.0015))
         .then_some(c)
 }
@@ -1318,6 +1322,175 @@ mod tests {
         let s = spread_sigma(&line, &pts);
         assert!(s < 0.003, "{s}");
         assert_eq!(spread_sigma(&line, &[]), 0.0);
+    }
+
+    /// 60k straight-s46: the wall points of 0.62 m of a wall (along it and off it, in mm, from
+    /// the line the trimming put through them), the last fifth shared with a clump 3 cm in front
+    /// of it (a cable where a notch in the wall starts).
+    const S46: [(f64, f64); 135] = [
+        (-316.2, 7.0),
+        (-314.8, 6.8),
+        (-314.0, 6.5),
+        (-312.7, 5.7),
+        (-312.7, 6.4),
+        (-310.7, 4.7),
+        (-306.3, 5.0),
+        (-305.9, 6.3),
+        (-305.4, 6.9),
+        (-304.5, 8.1),
+        (-302.9, 7.0),
+        (-300.2, 6.9),
+        (-299.7, 6.7),
+        (-296.7, 7.3),
+        (-295.5, 8.3),
+        (-215.8, 2.7),
+        (-215.8, 3.4),
+        (-214.8, 1.9),
+        (-214.0, 4.0),
+        (-210.4, 2.4),
+        (-209.0, 3.6),
+        (-208.1, 5.7),
+        (-207.7, 4.0),
+        (-207.2, 2.6),
+        (-205.8, 3.1),
+        (-203.9, 2.5),
+        (-202.4, 3.2),
+        (-201.9, 1.2),
+        (-201.1, 4.6),
+        (-200.1, 3.5),
+        (-199.5, 2.8),
+        (-199.2, 2.6),
+        (-125.3, -1.8),
+        (-122.7, -1.8),
+        (-120.0, -2.3),
+        (-116.9, -1.6),
+        (-114.3, -0.7),
+        (-113.5, -1.8),
+        (-113.2, 0.2),
+        (-112.5, -1.4),
+        (-112.4, -2.3),
+        (-111.3, 0.9),
+        (-111.0, 0.2),
+        (-110.6, -1.9),
+        (-110.2, -0.4),
+        (-108.1, -0.3),
+        (-105.0, -0.6),
+        (-103.5, -0.5),
+        (-101.8, 1.7),
+        (-100.5, 0.8),
+        (-33.5, -3.8),
+        (-33.1, -3.8),
+        (-32.5, -5.2),
+        (-29.9, -3.5),
+        (-29.5, -4.4),
+        (-27.8, -2.5),
+        (-26.2, -5.2),
+        (-25.7, -4.0),
+        (-25.2, -3.6),
+        (-23.9, -4.5),
+        (-23.8, -3.9),
+        (-23.3, -4.4),
+        (-22.8, -5.5),
+        (-22.3, -2.7),
+        (-20.1, -3.9),
+        (-20.1, -3.8),
+        (-16.5, -3.6),
+        (-16.0, -3.0),
+        (-11.9, -1.0),
+        (52.1, -7.7),
+        (52.8, -5.8),
+        (53.0, -7.2),
+        (53.0, -6.1),
+        (54.4, -8.0),
+        (54.7, -7.4),
+        (54.9, -8.1),
+        (55.0, -7.4),
+        (56.4, -7.1),
+        (56.8, -6.7),
+        (56.9, -7.0),
+        (57.9, -8.6),
+        (58.2, -6.6),
+        (58.5, -8.6),
+        (59.0, -7.7),
+        (60.6, -5.7),
+        (61.9, -4.9),
+        (62.7, -7.8),
+        (63.5, -7.3),
+        (64.4, -5.9),
+        (64.5, -5.6),
+        (125.7, -10.0),
+        (126.2, -9.6),
+        (126.9, -9.1),
+        (127.2, -10.0),
+        (127.9, -10.0),
+        (130.2, -9.8),
+        (130.6, -10.8),
+        (131.3, -8.7),
+        (131.6, -11.5),
+        (131.6, -8.6),
+        (132.5, -11.2),
+        (132.6, -10.8),
+        (132.6, -8.2),
+        (133.3, -9.2),
+        (134.9, -10.5),
+        (135.4, -9.2),
+        (136.9, -10.5),
+        (136.9, -8.5),
+        (137.7, -10.0),
+        (140.7, -9.1),
+        (257.4, 13.7),
+        (257.8, 14.0),
+        (259.8, 15.5),
+        (260.5, 15.2),
+        (261.5, 14.0),
+        (262.4, 16.5),
+        (262.9, 14.0),
+        (263.9, 14.8),
+        (264.1, 13.9),
+        (265.3, 15.1),
+        (265.6, 13.4),
+        (265.7, 17.5),
+        (266.5, 15.8),
+        (268.4, 15.3),
+        (268.6, -15.3),
+        (268.8, 15.2),
+        (269.6, 15.5),
+        (269.7, 16.6),
+        (269.9, 15.3),
+        (270.0, 16.9),
+        (271.4, 15.5),
+        (288.6, -4.8),
+        (292.1, -2.3),
+        (292.9, -3.1),
+        (294.3, -3.6),
+    ];
+
+    /// The trimmed line from the first fit of [`S46`] is tilted by the clump (σ 9 mm against 5 mm
+    /// about a 2.7 m circle), and the wall became an arc that the notch's merge did not take (a
+    /// 26 cm Hausdorff distance); the restarted line is the wall's.
+    #[test]
+    fn a_clump_at_a_walls_end_does_not_bend_it() {
+        let dir = [0.8f64.cos(), 0.8f64.sin()];
+        let at = |(t, off): (f64, f64)| {
+            let (t, off) = (t / 1000.0, off / 1000.0);
+            [2.0 + t * dir[0] - off * dir[1], -1.0 + t * dir[1] + off * dir[0]]
+        };
+        let pts: Vec<[f64; 2]> = S46.iter().map(|p| at(*p)).collect();
+        let tilted = fit_line_robust(&pts, dir, NOISE_FLOOR).unwrap();
+        let c = fit_circle_robust(&pts, NOISE_FLOOR).unwrap();
+        let (sl, sc) = (line_sigma(&tilted, &pts), circle_sigma(&c, &pts));
+        assert!(
+            sl > BENT_RATIO * sc.max(0.0015) && c.r <= 5.0,
+            "premise: sl {sl} sc {sc} r {}",
+            c.r
+        );
+        let wall = fit_line_restarted(&pts, dir, NOISE_FLOOR).unwrap();
+        assert!(line_sigma(&wall, &pts) < 0.6 * sl, "{}", line_sigma(&wall, &pts));
+        assert!(bent(&tilted, &pts, 5.0).is_none());
+        // a chord of a rounded corner as long is still bent
+        let arc = on_circle([0.0, 0.0], 0.6, 0.0, 60.0, 120);
+        let (chord, _) = fit_line(&arc, None).unwrap();
+        assert!(bent(&chord, &arc, 5.0).is_some());
     }
 
     #[test]
