@@ -292,6 +292,15 @@ fn a_dashed_wall_is_the_outline() {
     assert_seeds_meet_the_targets(WellKind::Tee, &[7, 65]);
 }
 
+/// Cables and brackets inside a convex 0.35 m fillet (corner seeds 28 and 29, of the held-out
+/// seeds): least squares over all the points in the turn settled on a 0.44 m fillet that held one
+/// of them within the band (3.5 and 3.8 cm off). When the fitted fillet holds fewer than half its
+/// points, the radius most of them agree on is scanned for, and only those points support it.
+#[test]
+fn clutter_in_a_fillet_does_not_set_its_radius() {
+    assert_seeds_meet_the_targets(WellKind::Corner, &[28, 29]);
+}
+
 /// The issue-3 targets at the density of a low-resolution terrestrial scan (1M points; a station
 /// of a tripod scanner gives several million): every kind, seeds 1–3 with 2, 3 and 5 mm noise.
 #[test]

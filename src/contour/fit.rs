@@ -289,6 +289,9 @@ pub(crate) fn fit_circle_robust(pts: &[[f64; 2]], floor: f64) -> Option<Circle> 
     Some(circle)
 }
 
+const FILLET_SCAN_STEPS: usize = 64;
+const FILLET_SCAN_POINTS: usize = 2000;
+
 /// The fillet between `l1` (arriving) and `l2` (leaving): the circle tangent to both, on the inner
 /// side of the turn, whose radius fits `pts` best (least squares on the distances). Returns the
 /// circle and the two tangent points.
@@ -298,6 +301,7 @@ pub(crate) fn fit_fillet(
     pts: &[[f64; 2]],
     r0: f64,
     floor: f64,
+    scan: bool,
 ) -> Option<(Circle, [f64; 2], [f64; 2])> {
     let corner = l1.intersect(l2, 0.05)?;
     let s = if cross(l1.d, l2.d) > 0.0 { 1.0 } else { -1.0 };
@@ -308,8 +312,38 @@ pub(crate) fn fit_fillet(
         return None;
     }
     let u = [s * (n2[1] - n1[1]) / det, s * (n1[0] - n2[0]) / det];
-    let mut r = r0.max(1e-3);
+    let centre = |r: f64| [corner[0] + r * u[0], corner[1] + r * u[1]];
+    let step = pts.len().div_ceil(FILLET_SCAN_POINTS).max(1);
+    let mut res: Vec<f64> = Vec::with_capacity(pts.len().min(FILLET_SCAN_POINTS) + 1);
+    let mut score = |r: f64| {
+        let circle = Circle { c: centre(r), r };
+        res.clear();
+        res.extend(pts.iter().step_by(step).map(|p| circle.residual(*p)));
+        mad(&mut res)
+    };
+    let r0 = r0.max(1e-3);
+    let mut r = r0;
     let mut keep: Vec<[f64; 2]> = pts.to_vec();
+    if scan {
+        let mut best = score(r0);
+        for k in 0..=FILLET_SCAN_STEPS {
+            let cand = r0 / 8.0 * 16f64.powf(k as f64 / FILLET_SCAN_STEPS as f64);
+            let m = score(cand);
+            if m < best {
+                (r, best) = (cand, m);
+            }
+        }
+        let start = Circle { c: centre(r), r };
+        let cut = (3.0 * 1.4826 * best).max(floor);
+        keep = pts
+            .iter()
+            .copied()
+            .filter(|p| start.residual(*p).abs() <= cut)
+            .collect();
+        if keep.len() < 3 {
+            keep = pts.to_vec();
+        }
+    }
     for round in 0..3 {
         for _ in 0..30 {
             let c = [corner[0] + r * u[0], corner[1] + r * u[1]];
@@ -349,4 +383,57 @@ pub(crate) fn fit_fillet(
     }
     let c = [corner[0] + r * u[0], corner[1] + r * u[1]];
     Some((Circle { c, r }, l1.foot(c), l2.foot(c)))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A 0.35 m fillet between the x axis (arriving) and the y axis (leaving), 300 wall points on
+    /// it with ±1 mm of scatter, and a clump of 150 points of clutter inside the turn (a cable
+    /// bundle in the corner: corner seeds 28 and 29). Least squares over all of them, started from
+    /// the free circle's radius, settles on a radius the clump pulls (0.435 m against 0.352 on
+    /// corner seed 28, 3.5 cm off); the scan finds the radius most points agree on.
+    #[test]
+    fn the_fillet_scan_is_not_pulled_by_clutter_in_the_turn() {
+        let (la, lb) = (
+            Line {
+                p: [-1.0, 0.0],
+                d: [1.0, 0.0],
+            },
+            Line {
+                p: [0.0, -1.0],
+                d: [0.0, 1.0],
+            },
+        );
+        let (c, r) = ([-0.35, 0.35], 0.35);
+        let mut pts: Vec<[f64; 2]> = (0..300)
+            .map(|k| {
+                let t = (-90.0 + 90.0 * k as f64 / 299.0f64).to_radians();
+                let e = if k % 2 == 0 { 0.001 } else { -0.001 };
+                [c[0] + (r + e) * t.cos(), c[1] + (r + e) * t.sin()]
+            })
+            .collect();
+        pts.extend((0..150).map(|k| {
+            let (a, b) = ((k % 15) as f64 * 0.004, (k / 15) as f64 * 0.004);
+            [-0.32 + a, 0.08 + b]
+        }));
+        let r0 = fit_circle(&pts).map(|c| c.0.r).unwrap().min(0.8);
+        let (plain, ..) = fit_fillet(&la, &lb, &pts, r0, 0.002, false).unwrap();
+        assert!(
+            (plain.r - r).abs() > 0.02,
+            "premise: plain fit r {} (r0 {r0})",
+            plain.r
+        );
+        let (scanned, t1, t2) = fit_fillet(&la, &lb, &pts, r0, 0.002, true).unwrap();
+        assert!((scanned.r - r).abs() < 0.003, "scanned r {}", scanned.r);
+        assert!(
+            dist2(t1, [-r, 0.0]) < 0.003 && dist2(t2, [0.0, r]) < 0.003,
+            "{t1:?} {t2:?}"
+        );
+    }
+
+    fn dist2(a: [f64; 2], b: [f64; 2]) -> f64 {
+        norm(sub(a, b))
+    }
 }

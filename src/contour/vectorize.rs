@@ -926,15 +926,29 @@ fn corners_pass(prims: Vec<Prim>, l: &[[f64; 2]], walls: &[[f64; 2]], tol: f64, 
         // Wall points per metre of the thinner of the two walls.
         let local =
             (prims[a].walls as f64 / lens[a].max(1e-9)).min(prims[b].walls as f64 / lens[b].max(1e-9));
+        let mut scanned = false;
         let fillet = if cand.len() >= 8 {
             let r0 = fit_circle(&cand).map(|c| c.0.r).unwrap_or(0.1).min(reach);
-            fit_fillet(&la, &lb, &cand, r0, NOISE_FLOOR).filter(|(c, t1, t2)| {
+            let on = |c: &Circle| cand.iter().filter(|q| c.residual(**q).abs() <= off).count();
+            let mut fit = fit_fillet(&la, &lb, &cand, r0, NOISE_FLOOR, false);
+            if let Some((c, ..)) = fit {
+                let held = on(&c);
+                if 2 * held < cand.len() {
+                    if let Some(f) =
+                        fit_fillet(&la, &lb, &cand, r0, NOISE_FLOOR, true).filter(|f| on(&f.0) > held)
+                    {
+                        fit = Some(f);
+                        scanned = true;
+                    }
+                }
+            }
+            fit.filter(|(c, t1, t2)| {
                 // Wall points along it as on a wall: at least 15 % of the typical density, or of
                 // the density of its two walls when both are scanned better than that (clutter at
                 // the far corner of a well-scanned arm fitted a 0.48 m fillet with 25 points).
                 let arc_len = c.r * cross(la.d, lb.d).atan2(dot(la.d, lb.d)).abs();
                 c.r >= 0.01
-                    && cand.len() as f64 >= 0.15 * typical.max(local) * arc_len
+                    && on(c) as f64 >= 0.15 * typical.max(local) * arc_len
                     && spread_along(c, *t1, *t2, off, &cand) >= FILLET_COVERAGE
                     && la.at(*t1) <= la.at(l[(prims[a].s + prims[a].len) % l.len()]) + reach
                     && metrics::dist(*t1, corner) <= reach
@@ -942,6 +956,16 @@ fn corners_pass(prims: Vec<Prim>, l: &[[f64; 2]], walls: &[[f64; 2]], tol: f64, 
             })
         } else {
             None
+        };
+        // A fillet found by the scan keeps only the points on it: the least-squares refit of
+        // `build` over all of them would return to the radius the off-arc points pull it to.
+        let support = match (&fillet, scanned) {
+            (Some((c, ..)), true) => cand
+                .iter()
+                .copied()
+                .filter(|q| c.residual(*q).abs() <= off)
+                .collect(),
+            _ => cand,
         };
         // A reflex corner (the chamber's floor wraps around it) that no wall point shows rounded:
         // its sharp point P lies on the chamber's side of the real wall, in the open. Where the
@@ -968,7 +992,7 @@ fn corners_pass(prims: Vec<Prim>, l: &[[f64; 2]], walls: &[[f64; 2]], tol: f64, 
                 return None;
             }
             let r0 = fit_circle(&near).map(|c| c.0.r).unwrap_or(0.1).min(reach);
-            fit_fillet(&la, &lb, &near, r0, NOISE_FLOOR).filter(|(c, t1, t2)| {
+            fit_fillet(&la, &lb, &near, r0, NOISE_FLOOR, false).filter(|(c, t1, t2)| {
                 c.r >= 0.01
                     && near.iter().all(|q| c.residual(*q).abs() <= 2.0 * tol)
                     && metrics::dist(*t1, corner) <= reach
@@ -980,9 +1004,9 @@ fn corners_pass(prims: Vec<Prim>, l: &[[f64; 2]], walls: &[[f64; 2]], tol: f64, 
                 s: s0,
                 len: len0,
                 geom: Geom::Arc(c, turn > 0.0),
-                walls: cand.len(),
-                seen: cand.len(),
-                support: cand,
+                walls: support.len(),
+                seen: support.len(),
+                support,
                 fillet: true,
             }),
             None => {
@@ -1040,7 +1064,7 @@ fn build(prims: &mut [Prim], l: &[[f64; 2]], tol: f64) -> std::result::Result<Ve
             if i == k || cross(l1.d, l2.d).abs() < 10f64.to_radians().sin() {
                 continue;
             }
-            if let Some((fc, t1, t2)) = fit_fillet(&l1, &l2, &prims[j].support, c.r, NOISE_FLOOR) {
+            if let Some((fc, t1, t2)) = fit_fillet(&l1, &l2, &prims[j].support, c.r, NOISE_FLOOR, false) {
                 let ccw = cross(l1.d, l2.d) > 0.0;
                 if fc.r < 5.0 * c.r + 0.05 {
                     prims[j].geom = Geom::Arc(fc, ccw);
