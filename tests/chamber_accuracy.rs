@@ -301,6 +301,16 @@ fn clutter_in_a_fillet_does_not_set_its_radius() {
     assert_seeds_meet_the_targets(WellKind::Corner, &[28, 29]);
 }
 
+/// Reflex fillets of about 0.1 m whose turns show two clumps of wall points (cross seeds 62, 68
+/// and 72, of the held-out seeds): a 2 cm fillet's circle passes through both clumps behind its
+/// arc, inside the wall, and least squares started from the free circle's small radius stayed
+/// there (3.6, 3.6 and 3.8 cm off). Points count by their distance to the arc, and the scanned
+/// radius replaces a least-squares one that holds as many with a clearly larger spread.
+#[test]
+fn two_clumps_in_a_reflex_turn_are_on_its_fillet() {
+    assert_seeds_meet_the_targets(WellKind::Cross, &[62, 68, 72]);
+}
+
 /// The issue-3 targets at the density of a low-resolution terrestrial scan (1M points; a station
 /// of a tripod scanner gives several million): every kind, seeds 1–3 with 2, 3 and 5 mm noise.
 #[test]

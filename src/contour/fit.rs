@@ -199,6 +199,18 @@ impl Circle {
     pub fn residual(&self, q: [f64; 2]) -> f64 {
         norm(sub(q, self.c)) - self.r
     }
+
+    /// Distance from `q` to the arc of this circle from `a` to `b` (points on it, the short way
+    /// round): to the circle where `q` lies in the arc's sweep, else to the nearer end.
+    pub fn arc_dist(&self, a: [f64; 2], b: [f64; 2], q: [f64; 2]) -> f64 {
+        let (va, vb, v) = (sub(a, self.c), sub(b, self.c), sub(q, self.c));
+        let turn = cross(va, vb).signum();
+        if cross(va, v) * turn >= 0.0 && cross(v, vb) * turn >= 0.0 {
+            self.residual(q).abs()
+        } else {
+            norm(sub(q, a)).min(norm(sub(q, b)))
+        }
+    }
 }
 
 /// Geometric least squares circle: algebraic (Kåsa) start, then Gauss–Newton on the distances.
@@ -301,7 +313,7 @@ pub(crate) fn fit_fillet(
     pts: &[[f64; 2]],
     r0: f64,
     floor: f64,
-    scan: bool,
+    scan: Option<(f64, f64)>,
 ) -> Option<(Circle, [f64; 2], [f64; 2])> {
     let corner = l1.intersect(l2, 0.05)?;
     let s = if cross(l1.d, l2.d) > 0.0 { 1.0 } else { -1.0 };
@@ -315,19 +327,23 @@ pub(crate) fn fit_fillet(
     let centre = |r: f64| [corner[0] + r * u[0], corner[1] + r * u[1]];
     let step = pts.len().div_ceil(FILLET_SCAN_POINTS).max(1);
     let mut res: Vec<f64> = Vec::with_capacity(pts.len().min(FILLET_SCAN_POINTS) + 1);
+    // A point counts by its distance to the fillet's arc, not to its whole circle: a small
+    // fillet's circle also passes behind the arc, through the walls.
     let mut score = |r: f64| {
-        let circle = Circle { c: centre(r), r };
+        let c = centre(r);
+        let (circle, a, b) = (Circle { c, r }, l1.foot(c), l2.foot(c));
         res.clear();
-        res.extend(pts.iter().step_by(step).map(|p| circle.residual(*p)));
+        res.extend(pts.iter().step_by(step).map(|p| circle.arc_dist(a, b, *p)));
         mad(&mut res)
     };
     let r0 = r0.max(1e-3);
     let mut r = r0;
     let mut keep: Vec<[f64; 2]> = pts.to_vec();
-    if scan {
+    if let Some((lo, hi)) = scan {
+        let (lo, hi) = (lo.max(1e-3), hi.max(lo.max(1e-3)));
         let mut best = score(r0);
         for k in 0..=FILLET_SCAN_STEPS {
-            let cand = r0 / 8.0 * 16f64.powf(k as f64 / FILLET_SCAN_STEPS as f64);
+            let cand = lo * (hi / lo).powf(k as f64 / FILLET_SCAN_STEPS as f64);
             let m = score(cand);
             if m < best {
                 (r, best) = (cand, m);
@@ -419,18 +435,74 @@ mod tests {
             [-0.32 + a, 0.08 + b]
         }));
         let r0 = fit_circle(&pts).map(|c| c.0.r).unwrap().min(0.8);
-        let (plain, ..) = fit_fillet(&la, &lb, &pts, r0, 0.002, false).unwrap();
+        let (plain, ..) = fit_fillet(&la, &lb, &pts, r0, 0.002, None).unwrap();
         assert!(
             (plain.r - r).abs() > 0.02,
             "premise: plain fit r {} (r0 {r0})",
             plain.r
         );
-        let (scanned, t1, t2) = fit_fillet(&la, &lb, &pts, r0, 0.002, true).unwrap();
+        let (scanned, t1, t2) = fit_fillet(&la, &lb, &pts, r0, 0.002, Some((0.01, 0.8))).unwrap();
         assert!((scanned.r - r).abs() < 0.003, "scanned r {}", scanned.r);
         assert!(
             dist2(t1, [-r, 0.0]) < 0.003 && dist2(t2, [0.0, r]) < 0.003,
             "{t1:?} {t2:?}"
         );
+    }
+
+    /// A 0.108 m reflex fillet (the x axis arriving, turning right onto the negative y axis) whose
+    /// turn shows only two clumps of wall points (cross seed 62: 41 points, 1.2 cm band). A 2.2 cm
+    /// fillet's circle passes through both clumps too, behind its arc (inside the wall), and least
+    /// squares from the free circle's small radius stays there (3.6 cm off); by their distance
+    /// to the arc itself no point is on it, and the scan finds the true radius.
+    #[test]
+    fn two_clumps_on_a_fillet_are_not_on_a_small_circle_behind_it() {
+        let (la, lb) = (
+            Line {
+                p: [-1.0, 0.0],
+                d: [1.0, 0.0],
+            },
+            Line {
+                p: [0.0, 1.0],
+                d: [0.0, -1.0],
+            },
+        );
+        let mut pts = Vec::new();
+        for (k, centre) in [[-0.043, -0.022], [-0.020, -0.047]].iter().enumerate() {
+            pts.extend((0..20).map(|i| {
+                let e = [
+                    ((i * 7 + k) % 5) as f64 * 0.0007 - 0.0014,
+                    ((i * 3) % 5) as f64 * 0.0007 - 0.0014,
+                ];
+                [centre[0] + e[0], centre[1] + e[1]]
+            }));
+        }
+        let (small, a, b) = fit_fillet(&la, &lb, &pts, 0.02, 0.002, None).unwrap();
+        assert!((small.r - 0.022).abs() < 0.004, "premise: small r {}", small.r);
+        assert!(
+            pts.iter().all(|q| small.residual(*q).abs() < 0.006),
+            "premise: on its circle"
+        );
+        assert!(
+            pts.iter().all(|q| small.arc_dist(a, b, *q) > 0.012),
+            "premise: not on its arc"
+        );
+        let (big, a, b) = fit_fillet(&la, &lb, &pts, 0.02, 0.002, Some((0.01, 0.8))).unwrap();
+        assert!((big.r - 0.108).abs() < 0.004, "scanned r {}", big.r);
+        assert!(pts.iter().all(|q| big.arc_dist(a, b, *q) < 0.004));
+    }
+
+    #[test]
+    fn arc_distance_is_to_the_arc_not_the_circle() {
+        let c = Circle {
+            c: [0.0, 0.0],
+            r: 1.0,
+        };
+        let (a, b) = ([1.0, 0.0], [0.0, 1.0]);
+        assert!((c.arc_dist(a, b, [0.8, 0.8]) - (0.8f64.hypot(0.8) - 1.0)).abs() < 1e-12);
+        assert!((c.arc_dist(b, a, [0.8, 0.8]) - (0.8f64.hypot(0.8) - 1.0)).abs() < 1e-12);
+        // on the circle, behind the arc: as far as the nearer end
+        assert!((c.arc_dist(a, b, [-1.0, 0.0]) - 1.0f64.hypot(1.0)).abs() < 1e-12);
+        assert!((c.arc_dist(a, b, [0.0, -1.0]) - 1.0f64.hypot(1.0)).abs() < 1e-12);
     }
 
     fn dist2(a: [f64; 2], b: [f64; 2]) -> f64 {

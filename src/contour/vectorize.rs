@@ -929,13 +929,27 @@ fn corners_pass(prims: Vec<Prim>, l: &[[f64; 2]], walls: &[[f64; 2]], tol: f64, 
         let mut scanned = false;
         let fillet = if cand.len() >= 8 {
             let r0 = fit_circle(&cand).map(|c| c.0.r).unwrap_or(0.1).min(reach);
-            let on = |c: &Circle| cand.iter().filter(|q| c.residual(**q).abs() <= off).count();
-            let mut fit = fit_fillet(&la, &lb, &cand, r0, NOISE_FLOOR, false);
-            if let Some((c, ..)) = fit {
-                let held = on(&c);
-                if 2 * held < cand.len() {
-                    if let Some(f) =
-                        fit_fillet(&la, &lb, &cand, r0, NOISE_FLOOR, true).filter(|f| on(&f.0) > held)
+            // Candidates within the band of the fillet's arc (not of its whole circle).
+            let on = |(c, t1, t2): &(Circle, [f64; 2], [f64; 2])| {
+                cand.iter().filter(|q| c.arc_dist(*t1, *t2, **q) <= off).count()
+            };
+            let mut fit = fit_fillet(&la, &lb, &cand, r0, NOISE_FLOOR, None);
+            if let Some(p) = fit {
+                let held = on(&p);
+                let spread = |(c, t1, t2): &(Circle, [f64; 2], [f64; 2])| {
+                    let mut res: Vec<f64> = cand.iter().map(|q| c.arc_dist(*t1, *t2, *q)).collect();
+                    mad(&mut res)
+                };
+                // The radius most candidates agree on, scanned over [1 cm, reach], replaces the
+                // least-squares one when that holds fewer than half of them (cables inside the
+                // turn pull it: corner-s28) or when it holds as many with a clearly smaller
+                // spread (two clumps that a 2 cm circle also passes through, behind its arc:
+                // cross-s68). Scanning is the fallback, not the rule: taken always, it drew arcs
+                // through clutter in sharp corners.
+                if let Some(f) = fit_fillet(&la, &lb, &cand, r0, NOISE_FLOOR, Some((0.01, reach))) {
+                    let got = on(&f);
+                    if (2 * held < cand.len() && got > held)
+                        || (got >= held && spread(&f) < SCAN_BETTER * spread(&p))
                     {
                         fit = Some(f);
                         scanned = true;
@@ -948,7 +962,7 @@ fn corners_pass(prims: Vec<Prim>, l: &[[f64; 2]], walls: &[[f64; 2]], tol: f64, 
                 // the far corner of a well-scanned arm fitted a 0.48 m fillet with 25 points).
                 let arc_len = c.r * cross(la.d, lb.d).atan2(dot(la.d, lb.d)).abs();
                 c.r >= 0.01
-                    && on(c) as f64 >= 0.15 * typical.max(local) * arc_len
+                    && on(&(*c, *t1, *t2)) as f64 >= 0.15 * typical.max(local) * arc_len
                     && spread_along(c, *t1, *t2, off, &cand) >= FILLET_COVERAGE
                     && la.at(*t1) <= la.at(l[(prims[a].s + prims[a].len) % l.len()]) + reach
                     && metrics::dist(*t1, corner) <= reach
@@ -960,10 +974,10 @@ fn corners_pass(prims: Vec<Prim>, l: &[[f64; 2]], walls: &[[f64; 2]], tol: f64, 
         // A fillet found by the scan keeps only the points on it: the least-squares refit of
         // `build` over all of them would return to the radius the off-arc points pull it to.
         let support = match (&fillet, scanned) {
-            (Some((c, ..)), true) => cand
+            (Some((c, t1, t2)), true) => cand
                 .iter()
                 .copied()
-                .filter(|q| c.residual(*q).abs() <= off)
+                .filter(|q| c.arc_dist(*t1, *t2, *q) <= off)
                 .collect(),
             _ => cand,
         };
@@ -992,7 +1006,7 @@ fn corners_pass(prims: Vec<Prim>, l: &[[f64; 2]], walls: &[[f64; 2]], tol: f64, 
                 return None;
             }
             let r0 = fit_circle(&near).map(|c| c.0.r).unwrap_or(0.1).min(reach);
-            fit_fillet(&la, &lb, &near, r0, NOISE_FLOOR, false).filter(|(c, t1, t2)| {
+            fit_fillet(&la, &lb, &near, r0, NOISE_FLOOR, None).filter(|(c, t1, t2)| {
                 c.r >= 0.01
                     && near.iter().all(|q| c.residual(*q).abs() <= 2.0 * tol)
                     && metrics::dist(*t1, corner) <= reach
@@ -1043,6 +1057,9 @@ fn spread_along(c: &Circle, t1: [f64; 2], t2: [f64; 2], off: f64, pts: &[[f64; 2
 const COVERAGE_BINS: usize = 10;
 /// A fillet needs wall points on at least this share of its sweep.
 const FILLET_COVERAGE: f64 = 0.3;
+/// A scanned fillet replaces the least-squares one that holds as many points when its median
+/// residual is below this share of the least-squares one's.
+const SCAN_BETTER: f64 = 0.6;
 
 /// Builds the segments; `Err(i)` names a primitive that collapsed (to drop before retrying).
 /// Consecutive lines turning by more than this (cos 150°) are a hairpin, not a corner.
@@ -1064,7 +1081,7 @@ fn build(prims: &mut [Prim], l: &[[f64; 2]], tol: f64) -> std::result::Result<Ve
             if i == k || cross(l1.d, l2.d).abs() < 10f64.to_radians().sin() {
                 continue;
             }
-            if let Some((fc, t1, t2)) = fit_fillet(&l1, &l2, &prims[j].support, c.r, NOISE_FLOOR, false) {
+            if let Some((fc, t1, t2)) = fit_fillet(&l1, &l2, &prims[j].support, c.r, NOISE_FLOOR, None) {
                 let ccw = cross(l1.d, l2.d) > 0.0;
                 if fc.r < 5.0 * c.r + 0.05 {
                     prims[j].geom = Geom::Arc(fc, ccw);
