@@ -311,6 +311,15 @@ fn two_clumps_in_a_reflex_turn_are_on_its_fillet() {
     assert_seeds_meet_the_targets(WellKind::Cross, &[62, 68, 72]);
 }
 
+/// The far end of a long wall scanned in 13 points over 1.2 m, most of them on brackets 3 cm in
+/// front of it (straight seed 66, of the held-out seeds): 5 of 13 on the wall's line was too few
+/// to join it, the part's own line turned by 2.6° and the end corner was 3.9 cm off. A thin
+/// part joins its wall when at least 30 % of its points are on the line and none beyond it.
+#[test]
+fn a_thin_wall_part_behind_brackets_is_its_wall() {
+    assert_seeds_meet_the_targets(WellKind::Straight, &[66]);
+}
+
 /// The issue-3 targets at the density of a low-resolution terrestrial scan (1M points; a station
 /// of a tripod scanner gives several million): every kind, seeds 1–3 with 2, 3 and 5 mm noise.
 #[test]

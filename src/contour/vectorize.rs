@@ -396,10 +396,20 @@ fn merge_consistent(prims: &mut Vec<Prim>, l: &[[f64; 2]], max_r: f64) {
                     continue;
                 };
                 let band = (2.5 * line_sigma(&la, &a.support).max(line_sigma(&lb, &b.support))).max(0.008);
-                if inliers(&line, &a.support, band) < 0.7
-                    || inliers(&line, &b.support, band) < 0.7
-                    || curved(&line, &both, max_r)
-                {
+                // A thinly scanned part (a wall far from every station) whose few wall points are
+                // outnumbered by clutter in front of it (brackets, cables) holds fewer of them on
+                // the wall's line; it is the wall's continuation when none of them lies beyond it
+                // (straight-s66: 13 points on 1.2 m, 5 of them on the line, the piece's own line
+                // turned by 2.6° and its corner 3.9 cm off).
+                let density = |p: &Prim| p.walls as f64 / rough_len(p, l).max(1e-9);
+                let fits = |p: &Prim, other: &Prim| {
+                    let share = inliers(&line, &p.support, band);
+                    share >= 0.7
+                        || (share >= THIN_ON_LINE
+                            && density(p) < THIN_STRETCH * density(other)
+                            && p.support.iter().all(|q| inner_sign * line.side(*q) >= -band))
+                };
+                if !fits(a, b) || !fits(b, a) || curved(&line, &both, max_r) {
                     continue;
                 }
                 // Beyond the ordinary notch, only an unseen or thinly scanned stretch: the floor
@@ -417,7 +427,6 @@ fn merge_consistent(prims: &mut Vec<Prim>, l: &[[f64; 2]], max_r: f64) {
                         .flat_map(|k| prims[(i + k) % n].support.iter().copied())
                         .collect();
                     // ... and thinly: a stretch scanned like the wall would have been a part of it
-                    let density = |p: &Prim| p.walls as f64 / rough_len(p, l).max(1e-9);
                     let thin = (between.len() as f64) < THIN_STRETCH * density(a).max(density(b)) * notch;
                     if !inside || !(blind || (thin && inliers(&line, &between, band) >= 0.7)) {
                         continue;
@@ -454,6 +463,9 @@ const MAX_BLIND_NOTCH: f64 = 3.0;
 /// wall far from every station (60k corner-s1 at 2 mm: 20 points on 1.04 m, against 185 per metre
 /// on the wall before it; a cable rack on a wall has as many as the wall).
 const THIN_STRETCH: f64 = 0.25;
+/// The share of a thinly scanned wall part's points that must lie on its wall's line when the
+/// rest lie in front of it (clutter), for it to be the wall's continuation.
+const THIN_ON_LINE: f64 = 0.3;
 
 /// How much closer than on the line the points must lie on the circle ([`bent`]). It was 2: with
 /// 5 mm range noise (1M-point cross-s11 and tee-s5) the chord of a 0.3 m reflex fillet has a
