@@ -320,6 +320,15 @@ fn a_thin_wall_part_behind_brackets_is_its_wall() {
     assert_seeds_meet_the_targets(WellKind::Straight, &[66]);
 }
 
+/// The wall across two parallel walls (an arm's end, or a step between two walls in line)
+/// seen in patches, wall points on fewer than half of its 10 cm bins: it was no long wall, the
+/// two walls beside it made no corner, and its corners were left to the outline's pieces (cross
+/// seed 42, of the held-out seeds: one cut by a 6 cm arc, 3.4 cm off; cross seed 38: 14.1 cm).
+#[test]
+fn a_patchy_wall_across_two_parallel_walls_makes_their_corners() {
+    assert_seeds_meet_the_targets(WellKind::Cross, &[42, 38]);
+}
+
 /// The issue-3 targets at the density of a low-resolution terrestrial scan (1M points; a station
 /// of a tripod scanner gives several million): every kind, seeds 1–3 with 2, 3 and 5 mm noise.
 #[test]

@@ -869,7 +869,7 @@ fn corners_pass(prims: Vec<Prim>, l: &[[f64; 2]], walls: &[[f64; 2]], tol: f64, 
     // between two of them that meet at an angle are the corner's shape (a fillet or nothing). A
     // chord across a corner no station saw has wall points at its two ends only, and a line
     // fitted across a thinly scanned stretch has them in a few patches: neither is a wall.
-    let long: Vec<bool> = (0..n)
+    let mut long: Vec<bool> = (0..n)
         .map(|i| {
             lens[i] >= LONG
                 && matches!(prims[i].geom, Geom::Line(_))
@@ -878,6 +878,36 @@ fn corners_pass(prims: Vec<Prim>, l: &[[f64; 2]], walls: &[[f64; 2]], tol: f64, 
                 && own_share(&prims, i) >= 0.5
         })
         .collect();
+    // Two parallel long walls in a row make no corner: something joins them, the end wall of an
+    // arm or the wall of a step. When it is seen only in patches (a shadow over half of it), the longest line piece
+    // across between them is that wall (cross-s42: an arm's end wall with wall points on 44 % of
+    // it, its two corners left to the outline's pieces, one cut by a 6 cm arc, 3.4 cm off).
+    let longs: Vec<usize> = (0..n).filter(|i| long[*i]).collect();
+    for (k, &a) in longs.iter().enumerate() {
+        let b = longs[(k + 1) % longs.len()];
+        let (Geom::Line(la), Geom::Line(lb)) = (prims[a].geom, prims[b].geom) else {
+            continue;
+        };
+        // (or a step between two walls in line, as long as a wall: else a notch in one wall)
+        if a == b
+            || la.intersect(&lb, 10f64.to_radians().sin()).is_some()
+            || (dot(la.d, lb.d) > 0.0 && la.side(lb.p).abs() < LONG)
+        {
+            continue;
+        }
+        let across = (1..(b + n - a) % n)
+            .map(|k| (a + k) % n)
+            .filter(|i| {
+                lens[*i] >= LONG
+                    && prims[*i].walls >= MIN_SUPPORT
+                    && own_share(&prims, *i) >= 0.5
+                    && matches!(prims[*i].geom, Geom::Line(lc) if cross(la.d, lc.d).abs() >= 45f64.to_radians().sin())
+            })
+            .max_by(|x, y| lens[*x].total_cmp(&lens[*y]));
+        if let Some(i) = across {
+            long[i] = true;
+        }
+    }
     if long.iter().filter(|x| **x).count() < 3 {
         return prims;
     }
