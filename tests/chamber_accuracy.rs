@@ -329,6 +329,15 @@ fn a_patchy_wall_across_two_parallel_walls_makes_their_corners() {
     assert_seeds_meet_the_targets(WellKind::Cross, &[42, 38]);
 }
 
+/// A far wall seen only as dashes over its last 1.7 m (corner seed 16): the outline there is the
+/// floor's edge, and the last 13 wall points before the wall's well-scanned part (0.23 m) fitted
+/// a line 8-10° off the wall's, more than the 10° two parts of a wall may differ by; it stood as
+/// a wall of its own and the end corner came out 6.1 cm off. A short, thin part may differ by 25°.
+#[test]
+fn a_dashed_far_wall_s_last_clumps_are_on_its_line() {
+    assert_seeds_meet_the_targets(WellKind::Corner, &[16]);
+}
+
 /// The issue-3 targets at the density of a low-resolution terrestrial scan (1M points; a station
 /// of a tripod scanner gives several million): every kind, seeds 1–3 with 2, 3 and 5 mm noise.
 #[test]

@@ -384,10 +384,23 @@ fn merge_consistent(prims: &mut Vec<Prim>, l: &[[f64; 2]], max_r: f64) {
                 };
                 // A wall takes in a fragment; two fragments (short chords of a big rounded corner
                 // are all nearly straight) do not make a wall.
+                // A short part's own line is no measure of its direction (a dashed far wall's last
+                // clumps: corner-s16, 13 points on 0.23 m, 8-10° off the wall's line): below
+                // 2 × LONG and thinly scanned it may turn by up to 25°, and the points decide.
+                let thin_short = |p: &Prim, o: &Prim| {
+                    let (lp, lo) = (rough_len(p, l), rough_len(o, l));
+                    lp < 2.0 * LONG
+                        && (p.walls as f64 / lp.max(1e-9)) < THIN_STRETCH * (o.walls as f64 / lo.max(1e-9))
+                };
+                let max_turn = if skip == 0 && (thin_short(a, b) || thin_short(b, a)) {
+                    25f64
+                } else {
+                    10f64
+                };
                 if a.walls < MIN_SUPPORT
                     || b.walls < MIN_SUPPORT
                     || rough_len(a, l).max(rough_len(b, l)) < LONG
-                    || dot(la.d, lb.d) < 10f64.to_radians().cos()
+                    || dot(la.d, lb.d) < max_turn.to_radians().cos()
                 {
                     continue;
                 }
