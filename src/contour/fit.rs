@@ -325,21 +325,21 @@ pub(crate) fn fit_fillet(
     }
     let u = [s * (n2[1] - n1[1]) / det, s * (n1[0] - n2[0]) / det];
     let centre = |r: f64| [corner[0] + r * u[0], corner[1] + r * u[1]];
-    let step = pts.len().div_ceil(FILLET_SCAN_POINTS).max(1);
-    let mut res: Vec<f64> = Vec::with_capacity(pts.len().min(FILLET_SCAN_POINTS) + 1);
-    // A point counts by its distance to the fillet's arc, not to its whole circle: a small
-    // fillet's circle also passes behind the arc, through the walls.
-    let mut score = |r: f64| {
-        let c = centre(r);
-        let (circle, a, b) = (Circle { c, r }, l1.foot(c), l2.foot(c));
-        res.clear();
-        res.extend(pts.iter().step_by(step).map(|p| circle.arc_dist(a, b, *p)));
-        mad(&mut res)
-    };
     let r0 = r0.max(1e-3);
     let mut r = r0;
     let mut keep: Vec<[f64; 2]> = pts.to_vec();
     if let Some((lo, hi)) = scan {
+        let step = pts.len().div_ceil(FILLET_SCAN_POINTS).max(1);
+        let mut res: Vec<f64> = Vec::with_capacity(pts.len().min(FILLET_SCAN_POINTS) + 1);
+        // A point counts by its distance to the fillet's arc, not to its whole circle: a small
+        // fillet's circle also passes behind the arc, through the walls.
+        let mut score = |r: f64| {
+            let c = centre(r);
+            let (circle, a, b) = (Circle { c, r }, l1.foot(c), l2.foot(c));
+            res.clear();
+            res.extend(pts.iter().step_by(step).map(|p| circle.arc_dist(a, b, *p)));
+            mad(&mut res)
+        };
         let (lo, hi) = (lo.max(1e-3), hi.max(lo.max(1e-3)));
         let mut best = score(r0);
         for k in 0..=FILLET_SCAN_STEPS {
@@ -362,7 +362,7 @@ pub(crate) fn fit_fillet(
     }
     for round in 0..3 {
         for _ in 0..30 {
-            let c = [corner[0] + r * u[0], corner[1] + r * u[1]];
+            let c = centre(r);
             let (mut jj, mut je) = (0.0, 0.0);
             for p in &keep {
                 let q = sub(*p, c);
@@ -382,8 +382,7 @@ pub(crate) fn fit_fillet(
             }
         }
         if round < 2 {
-            let c = [corner[0] + r * u[0], corner[1] + r * u[1]];
-            let circle = Circle { c, r };
+            let circle = Circle { c: centre(r), r };
             let mut res: Vec<f64> = keep.iter().map(|p| circle.residual(*p)).collect();
             let cut = (3.0 * 1.4826 * mad(&mut res)).max(floor);
             let next: Vec<[f64; 2]> = pts
@@ -397,7 +396,7 @@ pub(crate) fn fit_fillet(
             keep = next;
         }
     }
-    let c = [corner[0] + r * u[0], corner[1] + r * u[1]];
+    let c = centre(r);
     Some((Circle { c, r }, l1.foot(c), l2.foot(c)))
 }
 

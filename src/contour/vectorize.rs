@@ -387,10 +387,9 @@ fn merge_consistent(prims: &mut Vec<Prim>, l: &[[f64; 2]], max_r: f64) {
                 // A short part's own line is no measure of its direction (a dashed far wall's last
                 // clumps: corner-s16, 13 points on 0.23 m, 8-10° off the wall's line): below
                 // 2 × LONG and thinly scanned it may turn by up to 25°, and the points decide.
+                let density = |p: &Prim| p.walls as f64 / rough_len(p, l).max(1e-9);
                 let thin_short = |p: &Prim, o: &Prim| {
-                    let (lp, lo) = (rough_len(p, l), rough_len(o, l));
-                    lp < 2.0 * LONG
-                        && (p.walls as f64 / lp.max(1e-9)) < THIN_STRETCH * (o.walls as f64 / lo.max(1e-9))
+                    rough_len(p, l) < 2.0 * LONG && density(p) < THIN_STRETCH * density(o)
                 };
                 let max_turn = if skip == 0 && (thin_short(a, b) || thin_short(b, a)) {
                     25f64
@@ -414,7 +413,6 @@ fn merge_consistent(prims: &mut Vec<Prim>, l: &[[f64; 2]], max_r: f64) {
                 // the wall's line; it is the wall's continuation when none of them lies beyond it
                 // (straight-s66: 13 points on 1.2 m, 5 of them on the line, the piece's own line
                 // turned by 2.6° and its corner 3.9 cm off).
-                let density = |p: &Prim| p.walls as f64 / rough_len(p, l).max(1e-9);
                 let fits = |p: &Prim, other: &Prim| {
                     let share = inliers(&line, &p.support, band);
                     share >= 0.7
@@ -892,9 +890,10 @@ fn corners_pass(prims: Vec<Prim>, l: &[[f64; 2]], walls: &[[f64; 2]], tol: f64, 
         })
         .collect();
     // Two parallel long walls in a row make no corner: something joins them, the end wall of an
-    // arm or the wall of a step. When it is seen only in patches (a shadow over half of it), the longest line piece
-    // across between them is that wall (cross-s42: an arm's end wall with wall points on 44 % of
-    // it, its two corners left to the outline's pieces, one cut by a 6 cm arc, 3.4 cm off).
+    // arm or the wall of a step. When it is seen only in patches (a shadow over half of it), the
+    // longest line piece across between them is that wall (cross-s42: a step's wall with wall
+    // points on 44 % of it, its two corners left to the outline's pieces, one cut by a 6 cm arc,
+    // 3.4 cm off).
     let longs: Vec<usize> = (0..n).filter(|i| long[*i]).collect();
     for (k, &a) in longs.iter().enumerate() {
         let b = longs[(k + 1) % longs.len()];
@@ -981,13 +980,13 @@ fn corners_pass(prims: Vec<Prim>, l: &[[f64; 2]], walls: &[[f64; 2]], tol: f64, 
         // Wall points per metre of the thinner of the two walls.
         let local =
             (prims[a].walls as f64 / lens[a].max(1e-9)).min(prims[b].walls as f64 / lens[b].max(1e-9));
+        // A candidate is on a fillet within the band of its arc (not of its whole circle).
+        let on_arc =
+            |(c, t1, t2): &(Circle, [f64; 2], [f64; 2]), q: &[f64; 2]| c.arc_dist(*t1, *t2, *q) <= off;
         let mut scanned = false;
         let fillet = if cand.len() >= 8 {
             let r0 = fit_circle(&cand).map(|c| c.0.r).unwrap_or(0.1).min(reach);
-            // Candidates within the band of the fillet's arc (not of its whole circle).
-            let on = |(c, t1, t2): &(Circle, [f64; 2], [f64; 2])| {
-                cand.iter().filter(|q| c.arc_dist(*t1, *t2, **q) <= off).count()
-            };
+            let on = |f: &(Circle, [f64; 2], [f64; 2])| cand.iter().filter(|q| on_arc(f, q)).count();
             let mut fit = fit_fillet(&la, &lb, &cand, r0, NOISE_FLOOR, None);
             if let Some(p) = fit {
                 let held = on(&p);
@@ -1029,11 +1028,7 @@ fn corners_pass(prims: Vec<Prim>, l: &[[f64; 2]], walls: &[[f64; 2]], tol: f64, 
         // A fillet found by the scan keeps only the points on it: the least-squares refit of
         // `build` over all of them would return to the radius the off-arc points pull it to.
         let support = match (&fillet, scanned) {
-            (Some((c, t1, t2)), true) => cand
-                .iter()
-                .copied()
-                .filter(|q| c.arc_dist(*t1, *t2, *q) <= off)
-                .collect(),
+            (Some(f), true) => cand.iter().copied().filter(|q| on_arc(f, q)).collect(),
             _ => cand,
         };
         // A reflex corner (the chamber's floor wraps around it) that no wall point shows rounded:
