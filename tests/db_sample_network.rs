@@ -538,6 +538,16 @@ fn sample_network_real_pipeline() {
                 o.false_links
             );
         }
+        if wells == 4 {
+            // the demo's network: every duct, no false one (tests/demo.rs asserts its runs)
+            assert_eq!(
+                o.found - o.false_links.len(),
+                o.truth,
+                "the demo's network: {} of {} true links",
+                o.found - o.false_links.len(),
+                o.truth
+            );
+        }
         if wells > 4 {
             let t = totals.entry(points).or_default();
             t.0 += o.found - o.false_links.len();

@@ -29,32 +29,19 @@ fn demo_network_exports_in_every_format_and_version_validate() {
         net.failed
     );
     assert_eq!(net.imported.len(), net.wells);
-    // the links against the truth (1M-point scans): no false link, and every true link but one.
-    // Since session 18 the network's truth is physical (every duct a cable leaves through leads to
-    // the well it arrives in): 10 true ducts, where the old truth had 7 and three cables ending
-    // inside ducts. The one missed: W-001/c2 is seen over its middle only, and its end continued
-    // 3.4 m over the unseen stretch lands 0.7 m above its duct (docs/database.md). Every run found
-    // is part of a true run; the missed duct splits one of the 4 true runs.
+    // the links against the truth (1M-point scans): every true link, no false one, every run as
+    // in the truth. Since session 18 the network's truth is physical (every duct a cable leaves
+    // through leads to the well it arrives in): 10 true ducts. W-001/c2 is seen over its middle
+    // only and lost at the top of its rise over the others: its port, continued 3.4 m, lies 0.7 m
+    // above its duct, and pairs only through its height range (the height it rose from, stored as
+    // the port's `level`, docs/database.md); session 22 found it, 9 of 10 before.
     let sc = &net.score;
     println!("demo network: {sc:?}");
     assert!(sc.false_links.is_empty(), "false links {:?}", sc.false_links);
     assert_eq!(sc.true_links, 10, "the demo network's true ducts");
-    assert!(
-        sc.correct_links + 1 >= sc.true_links,
-        "{} of {} true links",
-        sc.correct_links,
-        sc.true_links
-    );
-    assert_eq!(
-        sc.partial_runs, sc.found_runs,
-        "runs that are no part of a true run"
-    );
-    assert!(
-        sc.correct_runs + 1 >= sc.true_runs,
-        "runs as in the truth: {} of {}",
-        sc.correct_runs,
-        sc.true_runs
-    );
+    assert_eq!(sc.correct_links, sc.true_links, "true links found");
+    assert_eq!(sc.correct_runs, sc.true_runs, "runs as in the truth");
+    assert_eq!(sc.found_runs, sc.true_runs, "runs found");
     assert_eq!(net.exports.len(), 3);
     for (path, r) in &net.exports {
         assert!(r.is_ok(), "demo export {} failed: {:?}", path.display(), r);
@@ -66,6 +53,14 @@ fn demo_network_exports_in_every_format_and_version_validate() {
     let db = Database::open_existing(&net.db).unwrap();
     let assets = db.load_assets(&Selection::default()).unwrap();
     assert_eq!(assets.wells.len(), net.wells);
+    // the height range of the port lost on its rise came back from the database: below the port
+    let ranged: Vec<_> = assets.ports.iter().filter(|p| p.level.is_some()).collect();
+    assert!(
+        ranged
+            .iter()
+            .any(|p| p.unseen > 3.0 && p.position[2] - p.level.unwrap() > 0.5),
+        "{ranged:?}"
+    );
     for (schema, body, name) in [
         (IfcSchema::Ifc4, ChamberBody::Extrusion, "city_ifc4.ifc"),
         (IfcSchema::Ifc4x3Add2, ChamberBody::Tessellated, "city_tess.ifc"),

@@ -78,6 +78,12 @@ pub struct PortAsset {
     /// to the wall). Widens the port's tolerances in the network matching.
     #[serde(default)]
     pub unseen: f64,
+    /// For a port continued far over an unseen stretch while its cable climbed or descended: the
+    /// height (m, CRS) the cable came from. Its duct lies between this and `position`'s height
+    /// (a rise over other cables comes back down; a ramp to another rack does not), and the
+    /// network matching measures the port's height against that range. None: `position` says.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub level: Option<f64>,
 }
 
 /// A duct joining a port of one well to a port of another.

@@ -461,6 +461,8 @@ pub struct ScanPort {
     pub direction: [f64; 3],
     /// Length of the cable's continuation to the port that the scan did not see (m).
     pub unseen: f64,
+    /// The other end of the port's height range (see [`crate::db::assets::PortAsset::level`]).
+    pub level: Option<f64>,
 }
 
 /// Plan directions within [`super::bundle::AGREEMENT_DEG`] of each other.
@@ -654,11 +656,38 @@ pub fn scan_ports(contour: &[[f64; 2]], cables: &[crate::pipeline::types::Cable]
                     position,
                     direction,
                     unseen,
+                    level: level_left(c, position[2], unseen),
                 });
             }
         }
     }
     drop_overlapping_guesses(cables, out)
+}
+
+/// A port's height range is wider than this (m), or none.
+const LEVEL_SPAN: f64 = 0.05;
+/// A continuation at least this long (m) may hide a cable's way back down to its duct level.
+const LEVEL_UNSEEN: f64 = 1.0;
+/// Steepest descent (height per metre of unseen continuation) a cable coming back down to its
+/// duct level is given.
+const LEVEL_SLOPE: f64 = 0.5;
+
+/// The height a cable lost out of sight above its lowest seen point rose from: for a port continued
+/// over more than [`LEVEL_UNSEEN`] at height `z`, the lowest height of its
+/// centreline when that is more than [`LEVEL_SPAN`] below. Its duct lies between the two: a cable
+/// climbing when it was lost (or lost at the top of a rise) may go on up to another rack, or come
+/// back down to its duct level after passing over other cables, as cables cross over the others
+/// (a cable on a rack has nothing to pass under). The demo's W-001/c2:b was lost at the top of such
+/// a rise, 0.3 m over its duct, and its slope carried 3.4 m to the wall put its port 0.7 m above.
+/// None for a port at or below its cable's lowest seen point.
+fn level_left(c: &crate::pipeline::types::Cable, z: f64, unseen: f64) -> Option<f64> {
+    if unseen <= LEVEL_UNSEEN {
+        return None;
+    }
+    let low = c.centerline.iter().map(|p| p[2]).fold(f64::INFINITY, f64::min);
+    // coming down takes room: no steeper than LEVEL_SLOPE over the unseen stretch
+    let low = low.max(z - LEVEL_SLOPE * unseen);
+    (z - low > LEVEL_SPAN).then_some(low)
 }
 
 /// Two cables cannot enter a wall with their axes closer than their two radii. Where two ports
@@ -815,6 +844,9 @@ pub fn georeference(input: &WellInput) -> Result<WellRecord> {
             direction: t.apply_direction(sp.direction),
             radius: c.radius * s,
             unseen: sp.unseen * s,
+            level: sp
+                .level
+                .map(|z| t.apply_point([sp.position[0], sp.position[1], z])[2]),
         });
         port_ends.push((sp.end, c.ends[sp.end].wall));
     }
@@ -1014,6 +1046,7 @@ mod tests {
             position: [x, y, z],
             direction: [0.0, if y > 0.0 { 1.0 } else { -1.0 }, 0.0],
             unseen,
+            level: None,
         };
         let ports = vec![
             at(0, 0, 0.2, -4.0, -0.6, 0.1),
@@ -1037,6 +1070,49 @@ mod tests {
             drop_overlapping_guesses(&[seen, lost], both_seen.clone()),
             both_seen
         );
+    }
+
+    /// A cable level at -0.9 from its wall to y = -1, then climbing at 13 % (over others) up to
+    /// y = `lost`, where the scan lost it: continued to the wall at y = 4, its port may lie
+    /// anywhere down to the height it rose from, as far as a 50 % descent over the unseen stretch
+    /// allows. A level cable and a short continuation get no range.
+    #[test]
+    fn a_cable_lost_climbing_gets_the_height_it_rose_from() {
+        let climbing = |lost: f64, slope: f64| {
+            let mut pts: Vec<[f64; 3]> = (0..=58).map(|i| [0.2, -3.9 + 0.05 * i as f64, -0.9]).collect();
+            let n = ((lost + 1.0) / 0.05).round() as usize;
+            pts.extend((1..=n).map(|i| {
+                let s = 0.05 * i as f64;
+                [0.2, -1.0 + s, -0.9 + slope * s]
+            }));
+            let h = slope.hypot(1.0);
+            cable_of("C1", &pts, [0.0, -1.0, 0.0], [0.0, 1.0 / h, slope / h])
+        };
+        let port_b = |c: &crate::pipeline::types::Cable| {
+            scan_ports(&ARM, std::slice::from_ref(c))
+                .into_iter()
+                .find(|p| p.end == 1)
+                .unwrap()
+        };
+        let p = port_b(&climbing(1.0, 0.13));
+        assert!(
+            (p.position[1] - 4.0).abs() < 1e-9 && (p.unseen - 3.0).abs() < 0.05,
+            "{p:?}"
+        );
+        assert!((p.position[2] - (-0.9 + 0.13 * 5.0)).abs() < 0.01, "{p:?}");
+        assert_eq!(p.level, Some(-0.9), "{p:?}");
+        // the seen end at its wall gets none
+        let a = scan_ports(&ARM, &[climbing(1.0, 0.13)]);
+        assert!(a.iter().any(|p| p.end == 0 && p.level.is_none()), "{a:?}");
+        // lost 1.5 m before its wall, after a short climb: no more than 0.75 m down
+        let p = port_b(&climbing(2.5, 0.4));
+        assert!(
+            (p.level.unwrap() - (p.position[2] - 0.5 * p.unseen)).abs() < 1e-9,
+            "{p:?}"
+        );
+        // level: no range; seen to within 0.8 m of its wall: none either
+        assert_eq!(port_b(&climbing(1.0, 0.0)).level, None);
+        assert_eq!(port_b(&climbing(3.2, 0.13)).level, None);
     }
 
     #[test]

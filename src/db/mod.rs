@@ -52,10 +52,15 @@ const MIGRATIONS: &[(u32, &str, &str)] = &[
         "port unseen length",
         include_str!("../../schema/0004_port_unseen.sql"),
     ),
+    (
+        5,
+        "port height range",
+        include_str!("../../schema/0005_port_level.sql"),
+    ),
 ];
 
 /// The schema version this build writes and understands.
-pub const SCHEMA_VERSION: u32 = 4;
+pub const SCHEMA_VERSION: u32 = 5;
 
 /// How long a writer waits for another process's transaction.
 pub const BUSY_TIMEOUT: Duration = Duration::from_secs(60);
@@ -1049,8 +1054,8 @@ fn write_record(
         ])?;
     }
     let mut pst = c.prepare_cached(
-        "INSERT INTO ports (geom, port_id, well_id, cable_id, end_index, wall, dir_e, dir_n, dir_h, radius, unseen)
-         VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11)",
+        "INSERT INTO ports (geom, port_id, well_id, cable_id, end_index, wall, dir_e, dir_n, dir_h, radius, unseen, level)
+         VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12)",
     )?;
     for (p, (k, wall)) in rec.ports.iter().zip(&rec.port_ends) {
         pst.execute(params![
@@ -1064,7 +1069,8 @@ fn write_record(
             p.direction[1],
             p.direction[2],
             p.radius,
-            p.unseen
+            p.unseen,
+            p.level
         ])?;
     }
     Ok(())
@@ -1136,7 +1142,7 @@ fn polygon_intersects_box(poly: &[[f64; 2]], b: [f64; 4]) -> bool {
 }
 
 fn load_ports(c: &Connection, well_filter: Option<&HashSet<String>>) -> rusqlite::Result<Vec<PortAsset>> {
-    type Row = (String, String, String, Vec<u8>, [f64; 3], f64, f64);
+    type Row = (String, String, String, Vec<u8>, [f64; 3], f64, f64, Option<f64>);
     let row = |r: &rusqlite::Row| -> rusqlite::Result<Row> {
         Ok((
             r.get(0)?,
@@ -1146,9 +1152,11 @@ fn load_ports(c: &Connection, well_filter: Option<&HashSet<String>>) -> rusqlite
             [r.get(4)?, r.get(5)?, r.get(6)?],
             r.get(7)?,
             r.get(8)?,
+            r.get(9)?,
         ))
     };
-    let cols = "SELECT port_id, well_id, cable_id, geom, dir_e, dir_n, dir_h, radius, unseen FROM ports";
+    let cols =
+        "SELECT port_id, well_id, cable_id, geom, dir_e, dir_n, dir_h, radius, unseen, level FROM ports";
     let mut rows: Vec<Row> = Vec::new();
     match well_filter {
         None => {
@@ -1169,7 +1177,7 @@ fn load_ports(c: &Connection, well_filter: Option<&HashSet<String>>) -> rusqlite
         }
     }
     let mut out = Vec::with_capacity(rows.len());
-    for (id, well_id, cable_id, g, direction, radius, unseen) in rows {
+    for (id, well_id, cable_id, g, direction, radius, unseen, level) in rows {
         let position = match Geometry::from_gpkg(&g) {
             Ok(Geometry::Point(p)) => p,
             _ => continue,
@@ -1182,6 +1190,7 @@ fn load_ports(c: &Connection, well_filter: Option<&HashSet<String>>) -> rusqlite
             direction,
             radius,
             unseen,
+            level,
         });
     }
     Ok(out)
@@ -1261,7 +1270,7 @@ fn selected_topology(
             "SELECT cable_id, well_id, radius, length, geom, run_id FROM cables WHERE well_id = ?1 ORDER BY cable_id",
         )?;
         let mut pst = c.prepare_cached(
-            "SELECT port_id, well_id, cable_id, geom, dir_e, dir_n, dir_h, radius, unseen FROM ports WHERE well_id = ?1 ORDER BY port_id",
+            "SELECT port_id, well_id, cable_id, geom, dir_e, dir_n, dir_h, radius, unseen, level FROM ports WHERE well_id = ?1 ORDER BY port_id",
         )?;
         let mut lst = c.prepare_cached(
             "SELECT link_id, port_a, port_b, confidence, origin, well_a, well_b FROM links
@@ -1295,6 +1304,7 @@ fn selected_topology(
                         direction: [r.get(4)?, r.get(5)?, r.get(6)?],
                         radius: r.get(7)?,
                         unseen: r.get(8)?,
+                        level: r.get(9)?,
                     });
                 }
             }
@@ -1491,6 +1501,7 @@ fn rebuild_runs(c: &Connection) -> rusqlite::Result<(usize, usize)> {
                 direction: [0.0; 3],
                 radius: 0.0,
                 unseen: 0.0,
+                level: None,
             })
         })?
         .collect::<rusqlite::Result<_>>()?;

@@ -82,6 +82,16 @@ const UNSEEN_VERTICAL: f64 = 0.1;
 const UNSEEN_ANGLE_DEG: f64 = 15.0;
 const UNSEEN_FULL: f64 = 1.0;
 
+/// The heights (low, high) a port's duct may have: its position's, or up to the height its cable
+/// came from when it was lost climbing or descending ([`PortAsset::level`]).
+fn height_range(p: &PortAsset) -> (f64, f64) {
+    let z = p.position[2];
+    match p.level {
+        Some(l) if l.is_finite() => (z.min(l), z.max(l)),
+        _ => (z, z),
+    }
+}
+
 /// The extra angle (degrees) a port's direction may be off for its unseen stretch.
 fn unseen_angle(unseen: f64) -> f64 {
     UNSEEN_ANGLE_DEG * (unseen.max(0.0) / UNSEEN_FULL).min(1.0)
@@ -557,7 +567,10 @@ fn match_bundle(
                 return None;
             }
             let (a, b) = (xs(i), xs(j));
-            let d = [b[0] - a[0] - t[0], b[1] - a[1] - t[1]];
+            // heights: the nearest of the two ports' height ranges ([`PortAsset::level`])
+            let ((alo, ahi), (blo, bhi)) = (height_range(&ports[i]), height_range(&ports[j]));
+            let dz = t[1] - (blo - ahi).max((bhi - alo).min(t[1]));
+            let d = [b[0] - a[0] - t[0], -dz];
             let spread =
                 |f: f64| (tol * tol + (f * unseen(i)).powi(2) + (f * unseen(j)).powi(2)).sqrt() / tol;
             let r = (d[0] / spread(UNSEEN_LATERAL)).hypot(d[1] / spread(UNSEEN_VERTICAL));
@@ -741,6 +754,7 @@ mod tests {
                 direction: [1.0, 0.0, 0.0],
                 radius: r,
                 unseen: 0.0,
+                level: None,
             };
             if k == 2 {
                 third(&mut a);
@@ -754,6 +768,7 @@ mod tests {
                 direction: [-1.0, 0.0, 0.0],
                 radius: r,
                 unseen: 0.0,
+                level: None,
             });
         }
         ports
@@ -812,7 +827,32 @@ mod tests {
             direction: [1.0, 0.0, 0.0],
             radius: 0.028,
             unseen: 1.5,
+            level: None,
         });
         assert_eq!(links(&ports), vec![pair(0), pair(1), pair(2)]);
+    }
+
+    /// The demo's W-001/c2:b: lost at the top of a rise over other cables and continued 3.4 m to
+    /// its wall, its port lands far above its duct (here 0.7 m, with a 0.3 m sideways miss). With
+    /// the height it rose from as its `level`, the duct lies within its range and it pairs; a port
+    /// whose range does not reach the duct (a cable that climbed to another rack) still does not.
+    #[test]
+    fn a_port_lost_on_a_rise_pairs_within_its_height_range() {
+        let risen = |level: Option<f64>| {
+            move |p: &mut PortAsset| {
+                p.position[1] += 0.3;
+                p.position[2] += 0.7;
+                p.unseen = 3.4;
+                p.level = level;
+            }
+        };
+        assert_eq!(links(&bank(risen(None))), vec![pair(0), pair(1)]);
+        assert_eq!(links(&bank(risen(Some(10.5)))), vec![pair(0), pair(1), pair(2)]);
+        assert_eq!(links(&bank(risen(Some(11.0)))), vec![pair(0), pair(1)]);
+        // a range never moves the layout: a seen port's pair stays its own
+        let ranged = |p: &mut PortAsset| {
+            p.level = Some(9.5);
+        };
+        assert_eq!(links(&bank(ranged)), vec![pair(0), pair(1), pair(2)]);
     }
 }

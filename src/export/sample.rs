@@ -174,6 +174,7 @@ pub fn sample_network(n: usize) -> AssetSet {
             direction: [-1.0, 0.0, 0.0],
             radius: 0.04,
             unseen: 0.0,
+            level: None,
         });
         set.ports.push(PortAsset {
             id: format!("P-{:04}-E", i + 1),
@@ -183,6 +184,7 @@ pub fn sample_network(n: usize) -> AssetSet {
             direction: [1.0, 0.0, 0.0],
             radius: 0.04,
             unseen: 0.0,
+            level: None,
         });
         if tee {
             // branch from the main cable's middle to the north arm's wall
@@ -207,6 +209,7 @@ pub fn sample_network(n: usize) -> AssetSet {
                 direction: [0.0, 1.0, 0.0],
                 radius: 0.03,
                 unseen: 0.0,
+                level: None,
             });
         }
         if i > 0 {
