@@ -693,29 +693,36 @@ fn level_left(c: &crate::pipeline::types::Cable, z: f64, unseen: f64) -> Option<
 /// Two cables cannot enter a wall with their axes closer than their two radii. Where two ports
 /// overlap so, the one continued farther over cable the scan did not see (more than
 /// [`super::bundle::MAX_GUIDE_UNSEEN`]) is the wrong guess — a cable lost where it rose over
-/// another, continued at that height into the other's duct — and is dropped; two ports the scan
-/// saw both stay.
+/// another, continued at that height into the other's duct — and two ports the scan saw both stay.
+/// A wrong guess with a height range ([`level_left`]) has come back down after the rise: it goes
+/// to the height it rose from, unless it overlaps another port there too; any other is dropped.
 fn drop_overlapping_guesses(cables: &[crate::pipeline::types::Cable], ports: Vec<ScanPort>) -> Vec<ScanPort> {
     let overlaps = |a: &ScanPort, b: &ScanPort| {
         a.cable != b.cable
             && crate::skeleton::geom::dist(a.position, b.position)
                 < OVERLAP_SHARE * (cables[a.cable].radius + cables[b.cable].radius)
     };
-    let wrong: Vec<bool> = ports
+    let wrong = |a: &ScanPort, ports: &[ScanPort]| {
+        a.unseen > super::bundle::MAX_GUIDE_UNSEEN
+            && ports
+                .iter()
+                .any(|b| overlaps(a, b) && (b.unseen, b.cable, b.end) < (a.unseen, a.cable, a.end))
+    };
+    let fixed: Vec<Option<ScanPort>> = ports
         .iter()
         .map(|a| {
-            a.unseen > super::bundle::MAX_GUIDE_UNSEEN
-                && ports
-                    .iter()
-                    .any(|b| overlaps(a, b) && (b.unseen, b.cable, b.end) < (a.unseen, a.cable, a.end))
+            if !wrong(a, &ports) {
+                return Some(*a);
+            }
+            let down = ScanPort {
+                position: [a.position[0], a.position[1], a.level?],
+                level: None,
+                ..*a
+            };
+            (!ports.iter().any(|b| overlaps(&down, b))).then_some(down)
         })
         .collect();
-    ports
-        .into_iter()
-        .zip(wrong)
-        .filter(|(_, w)| !w)
-        .map(|(p, _)| p)
-        .collect()
+    fixed.into_iter().flatten().collect()
 }
 
 /// Builds the georeferenced records of one well.
@@ -1056,6 +1063,24 @@ mod tests {
         ];
         let kept = drop_overlapping_guesses(&[seen.clone(), lost.clone()], ports.clone());
         assert_eq!(kept, [ports[0], ports[1], ports[2]]);
+        // with the height it rose from (-0.9, the 1M network seed 1 case): it came back down
+        // there after the rise, and stays, at that height; not where that overlaps a port too
+        let mut ranged = ports.clone();
+        ranged[3].level = Some(-0.9);
+        let down = ScanPort {
+            position: [0.232, 4.0, -0.9],
+            level: None,
+            ..ranged[3]
+        };
+        assert_eq!(
+            drop_overlapping_guesses(&[seen.clone(), lost.clone()], ranged.clone()),
+            [ports[0], ports[1], ports[2], down]
+        );
+        ranged[3].level = Some(-0.59);
+        assert_eq!(
+            drop_overlapping_guesses(&[seen.clone(), lost.clone()], ranged),
+            [ports[0], ports[1], ports[2]]
+        );
         // 6 cm apart (more than 30 + 21 mm) both stay; and so do two the scan saw reach the wall
         let mut apart = ports.clone();
         apart[3].position = [0.26, 4.0, -0.6];
