@@ -338,6 +338,15 @@ fn a_dashed_far_wall_s_last_clumps_are_on_its_line() {
     assert_seeds_meet_the_targets(WellKind::Corner, &[16]);
 }
 
+/// Pieces of a centimetre left where the outline zigzags at a reflex fillet's end (cross seed
+/// 24): turning 90-110° each way, they made the running turn between two parallel walls of a step
+/// peak at -189°, two quarter turns too many, and the cross read as irregular (its outline 2.3 cm
+/// off at most). Pieces under 2.5 cm carry no direction in the kind's corner count.
+#[test]
+fn leftover_pieces_at_a_fillet_do_not_change_the_kind() {
+    assert_seeds_meet_the_targets(WellKind::Cross, &[24]);
+}
+
 /// The issue-3 targets at the density of a low-resolution terrestrial scan (1M points; a station
 /// of a tripod scanner gives several million): every kind, seeds 1–3 with 2, 3 and 5 mm noise.
 #[test]

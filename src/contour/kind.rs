@@ -87,12 +87,19 @@ fn corners_with(segments: &[Segment], share: f64) -> Vec<Corner> {
         let (a, b) = (long[w], long[(w + 1) % long.len()]);
         // Turn from the end of a to the start of b, through what lies between, with where the
         // running turn peaks either way (and the point there).
+        // Pieces shorter than TINY_PIECE carry no direction (the vectoriser's leftovers where an
+        // outline zigzags at a fillet's end): the turn goes from the last piece that has one
+        // straight to the next.
         let mut turn = 0.0;
         let mut hi = (0.0, segments[a].end());
         let mut lo = (0.0, segments[a].end());
         let mut k = a;
+        let mut next = a;
         loop {
-            let next = (k + 1) % n;
+            next = (next + 1) % n;
+            if next != b && segments[next].length() < TINY_PIECE {
+                continue;
+            }
             turn += angle(tangents(&segments[k]).1, tangents(&segments[next]).0);
             if next == b {
                 break;
@@ -150,6 +157,10 @@ fn corners_with(segments: &[Segment], share: f64) -> Vec<Corner> {
     }
     out
 }
+
+/// Pieces of an outline shorter than this (metres) are passed over when [`corners_with`] follows
+/// the turn between two long walls.
+const TINY_PIECE: f64 = 0.025;
 
 /// Between two long walls, a running turn that goes this far one way (degrees) and at least as
 /// far back is two corners (see [`corners_with`]).
@@ -359,6 +370,26 @@ mod tests {
         assert_eq!(classify_kind(&[], &step(0.6)), WellKind::Corner);
         // the same chords over a 0.1 m rise: a notch in one wall, whose two sides are one wall
         assert_eq!(classify_kind(&[], &step(0.1)), WellKind::Straight);
+    }
+
+    /// A step (a reflex and a convex corner) whose short wall came out as three chords with a
+    /// 1.3 cm leftover after the first, turned 67° off the wall (cross-s24 at 60k: such leftovers at
+    /// a reflex fillet's end made the running turn peak at -189° and the kind irregular). The
+    /// leftover has no direction; the step is two quarter turns.
+    #[test]
+    fn a_leftover_piece_at_a_step_has_no_direction() {
+        let v = [
+            [0.0, 0.0],
+            [6.0, 0.0],
+            [6.0, 3.0],
+            [3.6, 3.0],
+            [3.6, 3.25],
+            [3.612, 3.255],
+            [3.6, 3.5],
+            [3.6, 3.6],
+            [0.0, 3.6],
+        ];
+        assert_eq!(classify_kind(&[], &edges(&v)), WellKind::Corner);
     }
 
     #[test]
