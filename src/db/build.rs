@@ -666,7 +666,7 @@ pub fn scan_ports(contour: &[[f64; 2]], cables: &[crate::pipeline::types::Cable]
 
 /// A port's height range is wider than this (m), or none.
 const LEVEL_SPAN: f64 = 0.05;
-/// A continuation at least this long (m) may hide a cable's way back down to its duct level.
+/// A continuation longer than this (m) may hide a cable's way back down to its duct level.
 const LEVEL_UNSEEN: f64 = 1.0;
 /// Steepest descent (height per metre of unseen continuation) a cable coming back down to its
 /// duct level is given.
