@@ -702,16 +702,16 @@ fn drop_overlapping_guesses(cables: &[crate::pipeline::types::Cable], ports: Vec
             && crate::skeleton::geom::dist(a.position, b.position)
                 < OVERLAP_SHARE * (cables[a.cable].radius + cables[b.cable].radius)
     };
-    let wrong = |a: &ScanPort, ports: &[ScanPort]| {
+    let wrong = |a: &ScanPort| {
         a.unseen > super::bundle::MAX_GUIDE_UNSEEN
             && ports
                 .iter()
                 .any(|b| overlaps(a, b) && (b.unseen, b.cable, b.end) < (a.unseen, a.cable, a.end))
     };
-    let fixed: Vec<Option<ScanPort>> = ports
+    ports
         .iter()
-        .map(|a| {
-            if !wrong(a, &ports) {
+        .filter_map(|a| {
+            if !wrong(a) {
                 return Some(*a);
             }
             let down = ScanPort {
@@ -721,8 +721,7 @@ fn drop_overlapping_guesses(cables: &[crate::pipeline::types::Cable], ports: Vec
             };
             (!ports.iter().any(|b| overlaps(&down, b))).then_some(down)
         })
-        .collect();
-    fixed.into_iter().flatten().collect()
+        .collect()
 }
 
 /// Builds the georeferenced records of one well.

@@ -567,10 +567,11 @@ fn match_bundle(
                 return None;
             }
             let (a, b) = (xs(i), xs(j));
-            // heights: the nearest of the two ports' height ranges ([`PortAsset::level`])
+            // height: how far the layout's shift lies from the shifts the two ports' height
+            // ranges allow ([`PortAsset::level`]; one shift when neither has a range)
             let ((alo, ahi), (blo, bhi)) = (height_range(&ports[i]), height_range(&ports[j]));
-            let dz = t[1] - (blo - ahi).max((bhi - alo).min(t[1]));
-            let d = [b[0] - a[0] - t[0], -dz];
+            let dz = (blo - ahi).max((bhi - alo).min(t[1])) - t[1];
+            let d = [b[0] - a[0] - t[0], dz];
             let spread =
                 |f: f64| (tol * tol + (f * unseen(i)).powi(2) + (f * unseen(j)).powi(2)).sqrt() / tol;
             let r = (d[0] / spread(UNSEEN_LATERAL)).hypot(d[1] / spread(UNSEEN_VERTICAL));
