@@ -46,6 +46,10 @@ impl Default for GrowParams {
     }
 }
 
+/// Largest angle (radians) between a growing end's direction and the reversed outward tangent of
+/// a piece ahead of it for [`Claims::piece_ahead`].
+const PIECE_FACING: f64 = 30f64.to_radians();
+
 /// The chamber limits of tracking: floor outline (plan) and the z range.
 #[derive(Debug, Clone, Copy)]
 pub struct Bounds<'a> {
@@ -59,6 +63,8 @@ struct Claims {
     owner: Vec<(usize, f64)>,
     index: SpatialIndex,
     r_max: f64,
+    /// Every cable's two ends: owner, radius, end vertex and outward unit tangent.
+    ends: Vec<(usize, f64, V3, V3)>,
 }
 
 impl Claims {
@@ -73,12 +79,51 @@ impl Claims {
         }
         let r_max = owner.iter().map(|o| o.1).fold(0.0, f64::max);
         let index = SpatialIndex::new(&verts);
+        let ends = cables
+            .iter()
+            .enumerate()
+            .filter(|(_, k)| k.pts.len() >= 2)
+            .flat_map(|(c, k)| {
+                [
+                    (c, k.radius, k.pts[0], end_tangent(&k.pts, true, 0.2)),
+                    (
+                        c,
+                        k.radius,
+                        k.pts[k.pts.len() - 1],
+                        end_tangent(&k.pts, false, 0.2),
+                    ),
+                ]
+            })
+            .collect();
         Claims {
             verts,
             owner,
             index,
             r_max,
+            ends,
         }
+    }
+
+    /// Whether another cable of about the same radius begins ahead of `p` within `reach` along
+    /// `t`, less than 2 R off that line (sparse one-sided fits let an end sag by a centimetre or
+    /// two before it loses support), facing back along it: the rest of this cable, found on its
+    /// own. Growing on, the slabs find this cable's points claimed by that piece and may fit a
+    /// circle to whatever lies beside it (1M straight-s10: the bracket under the cable and the
+    /// neighbour beside it gave a trace 4 cm below it for 0.7 m, and the cable came out in two
+    /// pieces); the ends are left to the joining, which bridges them along the axis. Asked only
+    /// once an end has lost support: a cable growing on its own points beside a touching partner
+    /// of the same radius goes on.
+    fn piece_ahead(&self, p: V3, t: V3, me: usize, r: f64, reach: f64) -> bool {
+        self.ends.iter().any(|&(c, rb, e, tb)| {
+            if c == me || !super::radii_agree(r, rb) {
+                return false;
+            }
+            let w = sub(e, p);
+            let a = dot(w, t);
+            let lat = norm(sub(w, scale(t, a)));
+            let tol = r.max(rb);
+            a > -tol && a < reach && lat < 2.0 * tol && dot(tb, t) < -PIECE_FACING.cos()
+        })
     }
 
     /// Whether `p` lies on or inside the tube of a cable other than `me`.
@@ -214,6 +259,9 @@ fn track(
     let mut grown = 0.0;
     let margin = 0.5 * r;
     while grown < gp.max_length && inside(probe, bounds, margin) {
+        if gap > 0.0 && claims.piece_ahead(probe, t, me, r, 3.0 * gp.window) {
+            break;
+        }
         let mut hit = slab_fit(probe, t, r, gp.window, pts, index, claims, me, gp);
         if hit.is_none() {
             hit = slab_fit(probe, t, r, 2.0 * gp.window, pts, index, claims, me, gp);
@@ -410,6 +458,43 @@ mod tests {
             err[err.len() * 9 / 10] < 0.01,
             "90 % axis error {}",
             err[err.len() * 9 / 10]
+        );
+    }
+
+    #[test]
+    fn an_end_that_lost_support_stops_before_the_next_piece_of_its_cable() {
+        // One cable along x, found as two pieces: the first (seen on x in [0.5, 1.5]) sags to
+        // 1.5 R below the axis (z = 0.5) of the second (seen from x = 2.0 on), as a one-sided
+        // sparse end does before it loses support. Touching the second piece below it runs a
+        // neighbour nobody has found yet, its axis 0.4 R under the first piece's line. Growing
+        // across the unseen stretch, the first piece must stop before the second piece's end
+        // (the joining bridges them) instead of taking up the neighbour beside it.
+        let r = 0.03;
+        let sag = 0.5 - 1.5 * r;
+        let mut pts: Vec<V3> = half_tube(r, 0.5, 1.5, 100, 0.002, 6)
+            .into_iter()
+            .map(|p| [p[0], p[1], p[2] - 1.5 * r])
+            .collect();
+        pts.extend(half_tube(r, 2.0, 3.5, 100, 0.002, 7));
+        pts.extend(
+            half_tube(r, 1.9, 3.5, 100, 0.002, 8)
+                .into_iter()
+                .map(|p| [p[0], p[1], p[2] - 1.9 * r]),
+        );
+        let mut first = piece(0.6, 0.05, 18, r);
+        for p in &mut first.pts {
+            p[2] = sag;
+        }
+        let mut cables = vec![first, piece(2.05, 0.05, 28, r)];
+        grow_in_box(&mut cables, &pts, 4.0);
+        let hi = cables[0]
+            .pts
+            .iter()
+            .map(|p| p[0])
+            .fold(f64::NEG_INFINITY, f64::max);
+        assert!(
+            hi < 2.0,
+            "the first piece grew on beside the second: up to x = {hi:.3}"
         );
     }
 
