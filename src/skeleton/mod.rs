@@ -902,7 +902,7 @@ fn join_fragments(
                     let (pa, ta) = ends[a][ea];
                     let (pb, tb) = ends[b][eb];
                     let d = dist(pa, pb);
-                    if d > long || d < 1e-6 {
+                    if d > LONG_COAXIAL * long || d < 1e-6 {
                         continue;
                     }
                     let u = scale(sub(pb, pa), 1.0 / d);
@@ -915,6 +915,22 @@ fn join_fragments(
                     let lb = sub(scale(w, -1.0), scale(tb, dot(scale(w, -1.0), tb)));
                     let s_shape = norm(la) > 0.03 && norm(lb) > 0.03 && dot(la, lb) < 0.0;
                     let r_big = ra.max(rb);
+                    if d > long {
+                        // Beyond the straight limit only ends on one straight line: a cable runs
+                        // wall to wall, so two pieces of one radius, in line and facing each
+                        // other, are one cable hidden between them (1M cross-s10, straight-s21:
+                        // cables on the floor and on a rack under others, unseen over 1.7 m,
+                        // ends 0.1-0.2 deg off the line joining them and 2-6 mm off each other's
+                        // axis).
+                        let coaxial = a1 < LONG_COAXIAL_ANGLE.to_radians()
+                            && a2 < LONG_COAXIAL_ANGLE.to_radians()
+                            && norm(la) < 0.5 * r_big
+                            && norm(lb) < 0.5 * r_big;
+                        if coaxial {
+                            cands.push((d / long + a1 + a2, a, ea, b, eb));
+                        }
+                        continue;
+                    }
                     if let Some(facing) = coaxial_ends(pa, ta, pb, tb, r_big) {
                         cands.push((d / long + facing, a, ea, b, eb));
                         continue;
@@ -1024,6 +1040,13 @@ fn join_fragments(
     }
     out
 }
+
+/// How many times the straight join's reach (4 × `max_gap`) two pieces of one cable may be apart
+/// when their ends lie on one line ([`join_fragments`]).
+const LONG_COAXIAL: f64 = 2.0;
+/// Largest angle (degrees) between either end's tangent and the line joining the two ends for
+/// such a join.
+const LONG_COAXIAL_ANGLE: f64 = 3.0;
 
 /// Whether two pieces' radii are close enough for them to be one cable: within 20 % of the larger
 /// plus 3 mm.
@@ -1403,6 +1426,38 @@ mod tests {
             p[1] -= 0.04;
         }
         assert_eq!(join_fragments(vec![first, beside], &opts, 0.05, &room).len(), 2);
+    }
+
+    /// A 24 mm cable on the floor hidden under others over 1.7 m (1M cross-s10): its two pieces,
+    /// in line, are one cable, beyond the straight join's 1.6 m. The same pieces 2 cm apart
+    /// sideways (more than R/2), or turned 5 degrees, stay two beyond 1.6 m; a gap longer than
+    /// twice that is not bridged.
+    #[test]
+    fn pieces_in_line_across_a_long_hidden_stretch_are_joined() {
+        let opts = CableOptions::default();
+        let room = [[-1.0, -1.0], [9.0, -1.0], [9.0, 1.0], [-1.0, 1.0]];
+        let r = 0.024;
+        let first = through(&[[0.0, 0.0, 0.1], [1.0, 0.0, 0.1]], r);
+        let second = through(&[[2.7, 0.003, 0.1], [4.5, 0.003, 0.1]], r);
+        let out = join_fragments(vec![first.clone(), second.clone()], &opts, 0.05, &room);
+        assert_eq!(out.len(), 1);
+        let c = &out[0].pts;
+        assert!(c.iter().all(|p| p[1].abs() < 0.004), "off the line: {c:?}");
+        let mut aside = second.clone();
+        for p in aside.pts.iter_mut() {
+            p[1] += 0.02;
+        }
+        assert_eq!(
+            join_fragments(vec![first.clone(), aside], &opts, 0.05, &room).len(),
+            2
+        );
+        let turned = through(&[[2.7, 0.0, 0.1], [4.5, 1.8 * 5f64.to_radians().tan(), 0.1]], r);
+        assert_eq!(
+            join_fragments(vec![first.clone(), turned], &opts, 0.05, &room).len(),
+            2
+        );
+        let far: refine::Refined = through(&[[4.3, 0.0, 0.1], [6.0, 0.0, 0.1]], r);
+        assert_eq!(join_fragments(vec![first, far], &opts, 0.05, &room).len(), 2);
     }
 
     /// A 35 mm cable's piece whose last 10 cm hook 5 cm sideways where the next piece begins (1M
