@@ -3,9 +3,10 @@
 //! direction known, a centre needs only a handful of surface points on one side of the cable, so
 //! sparse stretches where independent seed fits failed (a few points across the cable, one side
 //! seen) are still followed, and an end that stopped short of its wall reaches it. Points on another
-//! cable's tube are not used, an end stops where it would retrace another cable, at the wall, and
-//! after `max_gap` without support; gaps it crossed are bridged by the Hermite curve of the
-//! skeleton join.
+//! cable's tube are not used, an end stops where it would retrace another cable, at the wall,
+//! after `max_gap` without support, and, without support, before another piece of its own cable
+//! ahead (left to the joining); gaps it crossed are bridged by the Hermite curve of the skeleton
+//! join.
 
 use super::fit::arc_stats;
 use super::geom::*;
