@@ -1141,57 +1141,46 @@ fn polygon_intersects_box(poly: &[[f64; 2]], b: [f64; 4]) -> bool {
     })
 }
 
-fn load_ports(c: &Connection, well_filter: Option<&HashSet<String>>) -> rusqlite::Result<Vec<PortAsset>> {
-    type Row = (String, String, String, Vec<u8>, [f64; 3], f64, f64, Option<f64>);
-    let row = |r: &rusqlite::Row| -> rusqlite::Result<Row> {
-        Ok((
-            r.get(0)?,
-            r.get(1)?,
-            r.get(2)?,
-            r.get(3)?,
-            [r.get(4)?, r.get(5)?, r.get(6)?],
-            r.get(7)?,
-            r.get(8)?,
-            r.get(9)?,
-        ))
+/// The columns [`port_from_row`] reads, in its order.
+const PORT_COLUMNS: &str = "port_id, well_id, cable_id, geom, dir_e, dir_n, dir_h, radius, unseen, level";
+
+/// A port from a row of [`PORT_COLUMNS`]; `None` when its geometry is not a point.
+fn port_from_row(r: &rusqlite::Row) -> rusqlite::Result<Option<PortAsset>> {
+    let g: Vec<u8> = r.get(3)?;
+    let Ok(Geometry::Point(position)) = Geometry::from_gpkg(&g) else {
+        return Ok(None);
     };
-    let cols =
-        "SELECT port_id, well_id, cable_id, geom, dir_e, dir_n, dir_h, radius, unseen, level FROM ports";
-    let mut rows: Vec<Row> = Vec::new();
+    Ok(Some(PortAsset {
+        id: r.get(0)?,
+        well_id: r.get(1)?,
+        cable_id: r.get(2)?,
+        position,
+        direction: [r.get(4)?, r.get(5)?, r.get(6)?],
+        radius: r.get(7)?,
+        unseen: r.get(8)?,
+        level: r.get(9)?,
+    }))
+}
+
+fn load_ports(c: &Connection, well_filter: Option<&HashSet<String>>) -> rusqlite::Result<Vec<PortAsset>> {
+    let mut out: Vec<PortAsset> = Vec::new();
     match well_filter {
         None => {
-            let mut st = c.prepare_cached(&format!("{cols} ORDER BY port_id"))?;
-            for r in st.query_map([], row)? {
-                rows.push(r?);
+            let mut st = c.prepare_cached(&format!("SELECT {PORT_COLUMNS} FROM ports ORDER BY port_id"))?;
+            for p in st.query_map([], port_from_row)? {
+                out.extend(p?);
             }
         }
         Some(ids) => {
             // one indexed lookup per well (idx_ports_well)
-            let mut st = c.prepare_cached(&format!("{cols} WHERE well_id = ?1"))?;
+            let mut st = c.prepare_cached(&format!("SELECT {PORT_COLUMNS} FROM ports WHERE well_id = ?1"))?;
             for id in ids {
-                for r in st.query_map(params![id], row)? {
-                    rows.push(r?);
+                for p in st.query_map(params![id], port_from_row)? {
+                    out.extend(p?);
                 }
             }
-            rows.sort_by(|a, b| a.0.cmp(&b.0));
+            out.sort_by(|a, b| a.id.cmp(&b.id));
         }
-    }
-    let mut out = Vec::with_capacity(rows.len());
-    for (id, well_id, cable_id, g, direction, radius, unseen, level) in rows {
-        let position = match Geometry::from_gpkg(&g) {
-            Ok(Geometry::Point(p)) => p,
-            _ => continue,
-        };
-        out.push(PortAsset {
-            id,
-            well_id,
-            cable_id,
-            position,
-            direction,
-            radius,
-            unseen,
-            level,
-        });
     }
     Ok(out)
 }
@@ -1269,9 +1258,9 @@ fn selected_topology(
         let mut cst = c.prepare_cached(
             "SELECT cable_id, well_id, radius, length, geom, run_id FROM cables WHERE well_id = ?1 ORDER BY cable_id",
         )?;
-        let mut pst = c.prepare_cached(
-            "SELECT port_id, well_id, cable_id, geom, dir_e, dir_n, dir_h, radius, unseen, level FROM ports WHERE well_id = ?1 ORDER BY port_id",
-        )?;
+        let mut pst = c.prepare_cached(&format!(
+            "SELECT {PORT_COLUMNS} FROM ports WHERE well_id = ?1 ORDER BY port_id"
+        ))?;
         let mut lst = c.prepare_cached(
             "SELECT link_id, port_a, port_b, confidence, origin, well_a, well_b FROM links
              WHERE state = 'active' AND (well_a = ?1 OR well_b = ?1)",
@@ -1292,21 +1281,8 @@ fn selected_topology(
                     run_id: r.get(5)?,
                 });
             }
-            let mut rows = pst.query(params![w.id])?;
-            while let Some(r) = rows.next()? {
-                let g: Vec<u8> = r.get(3)?;
-                if let Ok(Geometry::Point(position)) = Geometry::from_gpkg(&g) {
-                    ports.push(PortAsset {
-                        id: r.get(0)?,
-                        well_id: r.get(1)?,
-                        cable_id: r.get(2)?,
-                        position,
-                        direction: [r.get(4)?, r.get(5)?, r.get(6)?],
-                        radius: r.get(7)?,
-                        unseen: r.get(8)?,
-                        level: r.get(9)?,
-                    });
-                }
+            for p in pst.query_map(params![w.id], port_from_row)? {
+                ports.extend(p?);
             }
             let mut rows = lst.query(params![w.id])?;
             while let Some(r) = rows.next()? {
