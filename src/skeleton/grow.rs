@@ -84,17 +84,7 @@ impl Claims {
             .iter()
             .enumerate()
             .filter(|(_, k)| k.pts.len() >= 2)
-            .flat_map(|(c, k)| {
-                [
-                    (c, k.radius, k.pts[0], end_tangent(&k.pts, true, 0.2)),
-                    (
-                        c,
-                        k.radius,
-                        k.pts[k.pts.len() - 1],
-                        end_tangent(&k.pts, false, 0.2),
-                    ),
-                ]
-            })
+            .flat_map(|(c, k)| k.ends().map(|(e, t)| (c, k.radius, e, t)))
             .collect();
         Claims {
             verts,

@@ -881,15 +881,7 @@ fn join_fragments(
     // 9 -> 7 split; the 60k wells 12 -> 10 count error)
     let short = 2.0 * opts.max_gap + 2.0 * h;
     let long = 4.0 * opts.max_gap;
-    let ends: Vec<[(V3, V3); 2]> = cables
-        .iter()
-        .map(|c| {
-            [
-                (c.pts[0], trace::end_tangent(&c.pts, true, 0.2)),
-                (c.pts[c.pts.len() - 1], trace::end_tangent(&c.pts, false, 0.2)),
-            ]
-        })
-        .collect();
+    let ends: Vec<[(V3, V3); 2]> = cables.iter().map(refine::Refined::ends).collect();
     let mut cands: Vec<(f64, usize, usize, usize, usize)> = Vec::new();
     for a in 0..n {
         for b in (a + 1)..n {

@@ -40,6 +40,15 @@ impl Refined {
             radius: self.radius,
         }
     }
+
+    /// The first and the last vertex, each with its outward unit tangent over the last 0.2 m (the
+    /// ends that joining and growth compare). The cable has at least one vertex.
+    pub fn ends(&self) -> [(V3, V3); 2] {
+        [
+            (self.pts[0], end_tangent(&self.pts, true, 0.2)),
+            (self.pts[self.pts.len() - 1], end_tangent(&self.pts, false, 0.2)),
+        ]
+    }
 }
 
 struct Work {
