@@ -787,68 +787,102 @@ const CORNER_TURN: [f64; 2] = [30.0, 120.0];
 /// end-tangent angle it is worth).
 const CORNER_RADIUS_WEIGHT: f64 = 5.0;
 
+/// Smallest radius (in cable radii) of the bend a hidden corner asks for: the turn must fit
+/// between the corner and the nearer end. A corner a few centimetres ahead of one end and a metre
+/// ahead of the other would need a kink, which a cable cannot make (60k cross-s35: two cables of one
+/// radius, rays crossing 8 cm ahead of one of them).
+const CORNER_MIN_BEND: f64 = 8.0;
+
 /// Two ends whose straight continuations meet ahead of both: a bend hidden whole, straight to
 /// arc to straight (a cable turning from one arm into another behind the cables in front of it,
 /// 1M tee-s4: two 5 cm cables each seen before and after a 90° turn, 1.4 m apart, their end
 /// tangents 64° and 16° from the chord, which the circular-bend test asks to be nearly equal).
-/// The turn between the tangents is in [`CORNER_TURN`], the corner lies within [`CORNER_REACH`]
-/// ahead of both ends and inside the outline (more than `r` from it; not checked without an
-/// outline). Both tangents nearly horizontal: the rays meet in plan, and the ends' heights agree
-/// within 5 cm + 10 % of the way. One of them steep (a cable climbing from the floor, the 60k
-/// demo well straight-s1: seen along the floor and again 1.2 m on, rising): the rays pass within
-/// 5 cm + 5 % of the way of each other in space.
-fn hidden_corner(pa: V3, ta: V3, pb: V3, tb: V3, long: f64, r: f64, contour: &[[f64; 2]]) -> bool {
-    if dist(pa, pb) > long || (ta[2].abs() > 0.5 && tb[2].abs() > 0.5) {
-        return false;
+/// Returns the corner, where the two continuations meet. The turn between the tangents is in
+/// [`CORNER_TURN`], the corner lies within [`CORNER_REACH`] ahead of both ends and inside the
+/// outline (more than `r` from it; not checked without an outline). One tangent steep (a cable
+/// climbing from the floor, the 60k demo well straight-s1: seen along the floor and again 1.2 m
+/// on, rising): the rays pass within 5 cm + 5 % of the way of each other in space. Both nearly
+/// horizontal: the rays meet in plan and the ends' heights agree within 5 cm + 10 % of the way
+/// (a cable sagging between its brackets, its ends sloping down); or else they meet in space as
+/// above (a cable falling along its run as it turns, 1M corner-s10: 20° down, 24 cm lower after
+/// the turn) and the turn fits between the corner and the nearer end at a bend radius of at
+/// least [`CORNER_MIN_BEND`] `r`. Both steep: no corner.
+fn hidden_corner(pa: V3, ta: V3, pb: V3, tb: V3, long: f64, r: f64, contour: &[[f64; 2]]) -> Option<Corner> {
+    let steep = (ta[2].abs() > 0.5, tb[2].abs() > 0.5);
+    if dist(pa, pb) > long || (steep.0 && steep.1) {
+        return None;
     }
     let plan = grow::Bounds {
         contour,
         z_range: [f64::NEG_INFINITY, f64::INFINITY],
     };
-    let in_chamber = |c: [f64; 2]| grow::inside([c[0], c[1], 0.0], &plan, r);
-    let ahead = |s: f64, t: f64| s > 0.0 && t > 0.0 && s <= CORNER_REACH && t <= CORNER_REACH;
-    let turn_ok = |cos: f64| {
-        let turn = (-cos).clamp(-1.0, 1.0).acos().to_degrees();
-        (CORNER_TURN[0]..=CORNER_TURN[1]).contains(&turn)
+    let in_chamber = |c: V3| grow::inside([c[0], c[1], 0.0], &plan, r);
+    // Ahead of both ends (at s and t along their rays), within reach, a turn in range.
+    let corner_ok = |s: f64, t: f64, cos: f64| {
+        let turn = (-cos).clamp(-1.0, 1.0).acos();
+        s > 0.0
+            && t > 0.0
+            && s <= CORNER_REACH
+            && t <= CORNER_REACH
+            && (CORNER_TURN[0]..=CORNER_TURN[1]).contains(&turn.to_degrees())
     };
-    if ta[2].abs() > 0.5 || tb[2].abs() > 0.5 {
-        // One end rises or falls (a cable climbing from the floor to its rack or duct, the turn
-        // hidden): the two rays nearly meet in space, ahead of both.
+    // The corner, s and t, where the rays pass closest.
+    let in_space = || -> Option<(V3, f64, f64)> {
         let b = dot(ta, tb);
         let den = 1.0 - b * b;
-        if den < 0.1 || !turn_ok(b) {
-            return false;
+        if den < 0.1 {
+            return None;
         }
         let w = sub(pa, pb);
         let (d, e) = (dot(ta, w), dot(tb, w));
         let s = (b * e - d) / den;
         let t = (e - b * d) / den;
-        if !ahead(s, t) {
-            return false;
+        if !corner_ok(s, t, b) {
+            return None;
         }
         let (qa, qb) = (add(pa, scale(ta, s)), add(pb, scale(tb, t)));
         let mid = scale(add(qa, qb), 0.5);
-        return dist(qa, qb) <= 0.05 + 0.05 * (s + t) && in_chamber([mid[0], mid[1]]);
+        (dist(qa, qb) <= 0.05 + 0.05 * (s + t) && in_chamber(mid)).then_some((mid, s, t))
+    };
+    if steep.0 || steep.1 {
+        return in_space().map(|(at, _, _)| Corner { at, in_plan: false });
     }
-    let (ha, hb) = (ta[0].hypot(ta[1]), tb[0].hypot(tb[1]));
-    let (ua, ub) = ([ta[0] / ha, ta[1] / ha], [tb[0] / hb, tb[1] / hb]);
-    // pa + s·ua = pb + t·ub in plan
-    let det = ub[0] * ua[1] - ua[0] * ub[1];
-    if det.abs() < 0.3 {
-        return false;
+    let in_plan = || -> Option<V3> {
+        let (ha, hb) = (ta[0].hypot(ta[1]), tb[0].hypot(tb[1]));
+        let (ua, ub) = ([ta[0] / ha, ta[1] / ha], [tb[0] / hb, tb[1] / hb]);
+        // pa + s·ua = pb + t·ub in plan
+        let det = ub[0] * ua[1] - ua[0] * ub[1];
+        if det.abs() < 0.3 {
+            return None;
+        }
+        let w = [pb[0] - pa[0], pb[1] - pa[1]];
+        let s = (ub[0] * w[1] - ub[1] * w[0]) / det;
+        let t = (ua[0] * w[1] - ua[1] * w[0]) / det;
+        if !corner_ok(s, t, ua[0] * ub[0] + ua[1] * ub[1]) {
+            return None;
+        }
+        // The ends' heights, not their slopes carried on: a cable sags between its brackets.
+        let z = pa[2] + (pb[2] - pa[2]) * s / (s + t);
+        let c = [pa[0] + s * ua[0], pa[1] + s * ua[1], z];
+        // The corner lies in the chamber, not beyond the wall an end runs into.
+        (in_chamber(c) && (pa[2] - pb[2]).abs() <= 0.05 + 0.1 * (s + t)).then_some(c)
+    };
+    if let Some(at) = in_plan() {
+        return Some(Corner { at, in_plan: true });
     }
-    let w = [pb[0] - pa[0], pb[1] - pa[1]];
-    let s = (ub[0] * w[1] - ub[1] * w[0]) / det;
-    let t = (ua[0] * w[1] - ua[1] * w[0]) / det;
-    if !ahead(s, t) {
-        return false;
-    }
-    // The corner lies in the chamber, not beyond the wall an end runs into.
-    if !in_chamber([pa[0] + s * ua[0], pa[1] + s * ua[1]]) || !turn_ok(ua[0] * ub[0] + ua[1] * ub[1]) {
-        return false;
-    }
-    // The ends' heights, not their slopes carried on: a cable sags between its brackets.
-    (pa[2] - pb[2]).abs() <= 0.05 + 0.1 * (s + t)
+    // The tangent length of a bend of radius R turning by φ is R tan(φ/2).
+    let (at, s, t) = in_space()?;
+    let turn = (-dot(ta, tb)).clamp(-1.0, 1.0).acos();
+    (s.min(t) >= CORNER_MIN_BEND * r * (0.5 * turn).tan()).then_some(Corner { at, in_plan: false })
+}
+
+/// Where a hidden corner turns ([`hidden_corner`]), and whether it was found in plan (the bridge
+/// then follows the ends' slopes in height) or in space (the bridge is rounded in the plane of
+/// its two legs).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Corner {
+    at: V3,
+    in_plan: bool,
 }
 
 /// Second, stricter join on the refined (on-axis) cables: a cable hidden over more than the
@@ -860,7 +894,8 @@ fn hidden_corner(pa: V3, ta: V3, pb: V3, tb: V3, long: f64, r: f64, contour: &[[
 /// 15° of it, and not offset like an S: cables lying side by side are), the radii agree, and the gap
 /// is at most `4 · max_gap`; gaps up to the skeleton bridge length use the same circular-bend test
 /// as the skeleton join, and ends whose straight continuations meet ahead of both a hidden-corner
-/// test ([`hidden_corner`], inside `contour` when it is given). Greedy by cost, no loops, one
+/// test ([`hidden_corner`], inside `contour` when it is given; bridged along the bend,
+/// [`trace::corner_bridge_points`], the others by a Hermite curve). Greedy by cost, no loops, one
 /// partner per end.
 fn join_fragments(
     cables: Vec<refine::Refined>,
@@ -882,7 +917,7 @@ fn join_fragments(
     let short = 2.0 * opts.max_gap + 2.0 * h;
     let long = 4.0 * opts.max_gap;
     let ends: Vec<[(V3, V3); 2]> = cables.iter().map(refine::Refined::ends).collect();
-    let mut cands: Vec<(f64, usize, usize, usize, usize)> = Vec::new();
+    let mut cands: Vec<(f64, usize, usize, usize, usize, Option<Corner>)> = Vec::new();
     for a in 0..n {
         for b in (a + 1)..n {
             let (ra, rb) = (cables[a].radius, cables[b].radius);
@@ -919,12 +954,12 @@ fn join_fragments(
                             && norm(la) < 0.5 * r_big
                             && norm(lb) < 0.5 * r_big;
                         if coaxial {
-                            cands.push((d / long + a1 + a2, a, ea, b, eb));
+                            cands.push((d / long + a1 + a2, a, ea, b, eb, None));
                         }
                         continue;
                     }
                     if let Some(facing) = coaxial_ends(pa, ta, pb, tb, r_big) {
-                        cands.push((d / long + facing, a, ea, b, eb));
+                        cands.push((d / long + facing, a, ea, b, eb, None));
                         continue;
                     }
                     let straight = a1 < 15f64.to_radians() && a2 < 15f64.to_radians() && !s_shape;
@@ -933,12 +968,13 @@ fn join_fragments(
                         && a2 < 60f64.to_radians()
                         && (a1 - a2).abs() < 25f64.to_radians();
                     if straight || bend {
-                        cands.push((d / long + a1 + a2, a, ea, b, eb));
-                    } else if hidden_corner(pa, ta, pb, tb, long, r_big, contour) {
+                        cands.push((d / long + a1 + a2, a, ea, b, eb, None));
+                    } else if let Some(corner) = hidden_corner(pa, ta, pb, tb, long, r_big, contour) {
                         // Cables side by side turn a hidden corner together: the ends of one are
                         // told from its neighbour's by their radius as well.
                         let dr = (ra - rb).abs() / r_big;
-                        cands.push((d / long + a1 + a2 + CORNER_RADIUS_WEIGHT * dr, a, ea, b, eb));
+                        let cost = d / long + a1 + a2 + CORNER_RADIUS_WEIGHT * dr;
+                        cands.push((cost, a, ea, b, eb, Some(corner)));
                     }
                 }
             }
@@ -959,8 +995,10 @@ fn join_fragments(
         }
         i
     }
-    let mut link: Vec<[Option<(usize, usize)>; 2]> = vec![[None, None]; n];
-    for (_, a, ea, b, eb) in cands {
+    // Per end: the other piece's index and end, and the hidden corner between them if any.
+    type Link = Option<(usize, usize, Option<Corner>)>;
+    let mut link: Vec<[Link; 2]> = vec![[None, None]; n];
+    for (_, a, ea, b, eb, corner) in cands {
         if link[a][ea].is_some() || link[b][eb].is_some() {
             continue;
         }
@@ -969,8 +1007,8 @@ fn join_fragments(
             continue;
         }
         parent[ra] = rb;
-        link[a][ea] = Some((b, eb));
-        link[b][eb] = Some((a, ea));
+        link[a][ea] = Some((b, eb, corner));
+        link[b][eb] = Some((a, ea, corner));
     }
     let mut visited = vec![false; n];
     let mut out = Vec::new();
@@ -987,6 +1025,7 @@ fn join_fragments(
         };
         let (mut pts, mut rl, mut fl, mut len, mut support) = (Vec::<V3>::new(), 0.0, 0.0, 0.0, 0usize);
         let (mut c, mut e) = (start, e_in);
+        let mut corner: Option<Corner> = None;
         loop {
             visited[c] = true;
             let k = &cables[c];
@@ -1007,7 +1046,13 @@ fn join_fragments(
                     seq.drain(..skip);
                 }
                 let t_in = ends[c][e].1;
-                pts.extend(trace::bridge_points(last, t_prev, seq[0], t_in, 0.02));
+                pts.extend(match corner {
+                    Some(k) if k.in_plan => {
+                        trace::plan_corner_bridge_points(last, t_prev, k.at, seq[0], t_in, 0.02)
+                    }
+                    Some(k) => trace::corner_bridge_points(last, k.at, seq[0], 0.02),
+                    None => trace::bridge_points(last, t_prev, seq[0], t_in, 0.02),
+                });
             }
             let l = polyline_length(&seq).max(1e-3);
             rl += k.radius * l;
@@ -1016,9 +1061,10 @@ fn join_fragments(
             support += k.support;
             pts.extend(seq);
             match link[c][1 - e] {
-                Some((c2, e2)) if !visited[c2] => {
+                Some((c2, e2, k)) if !visited[c2] => {
                     c = c2;
                     e = e2;
+                    corner = k;
                 }
                 _ => break,
             }
@@ -1553,6 +1599,62 @@ mod tests {
         let one = join_fragments(vec![piece(0.0, 1.0, 0.0, 0.04), climb(0.0)], &opts, 0.05, &room);
         assert_eq!(one.len(), 1);
         let two = join_fragments(vec![piece(0.0, 1.0, 0.0, 0.04), climb(0.3)], &opts, 0.05, &room);
+        assert_eq!(two.len(), 2);
+    }
+
+    /// The bridge round a hidden corner follows the cable's bend: straight legs and the widest
+    /// arc that fits, not a cubic that cuts the corner.
+    #[test]
+    fn a_hidden_corner_is_bridged_by_an_arc() {
+        let opts = CableOptions::default();
+        let room = [[-1.0, -1.0], [3.0, -1.0], [3.0, 3.0], [-1.0, 3.0]];
+        // seen along x up to 1.0 and along y from 1.2: the corner (1.5, 0), legs 0.5 and 1.2 m,
+        // the arc of radius 0.5 about (1.0, 0.5), then straight along x = 1.5 up to y = 1.2
+        let out = join_fragments(
+            vec![piece(0.0, 1.0, 0.0, 0.04), piece_y(1.5, 1.2, 2.5, 0.04)],
+            &opts,
+            0.05,
+            &room,
+        );
+        assert_eq!(out.len(), 1);
+        let mut worst = 0.0f64;
+        for p in &out[0].pts {
+            let off = if p[0] <= 1.0 {
+                p[1].abs()
+            } else if p[1] >= 0.5 {
+                (p[0] - 1.5).abs()
+            } else {
+                ((p[0] - 1.0).hypot(p[1] - 0.5) - 0.5).abs()
+            };
+            worst = worst.max(off.hypot(p[2] - 0.5));
+        }
+        assert!(worst < 2e-3, "bridge {worst} m off the bend");
+    }
+
+    /// A cable falling along its run as it turns (20 deg down before the corner and after it,
+    /// 44 cm lower after the turn): its ends' straight continuations meet in space, so its pieces
+    /// join, though the heights of the ends are further apart than a sag. A corner a few centimetres ahead of
+    /// one end and a metre ahead of the other is a kink no cable makes: two cables.
+    #[test]
+    fn a_cable_falling_round_a_hidden_corner_is_joined() {
+        let opts = CableOptions::default();
+        let room = [[-1.0, -1.0], [3.0, -1.0], [3.0, 3.0], [-1.0, 3.0]];
+        let (ga, gb) = (20f64.to_radians().tan(), 20f64.to_radians().tan());
+        // corner at (1.5, 0, 0.5 - 0.5 ga); A along x ending 0.5 m before it, B along y from
+        // 0.7 m after it, both sloping down towards the corner and on down after it
+        let zc = 0.5 - 0.5 * ga;
+        let za = |x: f64| 0.5 - (x - 1.0) * ga;
+        let a = through(&[[0.0, 0.0, za(0.0)], [1.0, 0.0, za(1.0)]], 0.03);
+        let b = |y0: f64| through(&[[1.5, y0, zc - y0 * gb], [1.5, 2.0, zc - 2.0 * gb]], 0.03);
+        let one = join_fragments(vec![a.clone(), b(0.7)], &opts, 0.05, &room);
+        assert_eq!(one.len(), 1);
+        // falling all the way, through the bend as well
+        let z: Vec<f64> = one[0].pts.iter().map(|p| p[2]).collect();
+        let falling = z.windows(2).all(|w| w[1] <= w[0] + 1e-9) || z.windows(2).all(|w| w[1] >= w[0] - 1e-9);
+        assert!(falling, "{z:?}");
+        // A ends 8 cm before the corner, B 1.2 m after it: the turn would need a 10 cm bend
+        let short = through(&[[0.0, 0.0, za(0.0)], [1.42, 0.0, za(1.42)]], 0.03);
+        let two = join_fragments(vec![short, b(1.2)], &opts, 0.05, &room);
         assert_eq!(two.len(), 2);
     }
 

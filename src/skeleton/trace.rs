@@ -287,6 +287,94 @@ pub fn bridge_points(pa: V3, ta: V3, pb: V3, tb: V3, step: f64) -> Vec<V3> {
         .collect()
 }
 
+/// Points strictly between two ends `pa` and `pb` on the path of a cable hidden round a corner
+/// `c`: straight towards the corner, a circular arc tangent to both legs, straight on to `pb`,
+/// about `step` apart. The arc is the widest that fits (it starts at the end of the shorter leg):
+/// a cable takes the gentlest bend the two pieces leave room for. Falls back to the straight
+/// chord when the legs are degenerate.
+pub fn corner_bridge_points(pa: V3, c: V3, pb: V3, step: f64) -> Vec<V3> {
+    let (l1, l2) = (dist(pa, c), dist(c, pb));
+    let straight = |a: V3, b: V3| -> Vec<V3> {
+        let n = (dist(a, b) / step).ceil().max(1.0) as usize;
+        (1..n).map(|k| lerp(a, b, k as f64 / n as f64)).collect()
+    };
+    if l1 < 1e-9 || l2 < 1e-9 {
+        return straight(pa, pb);
+    }
+    let (u1, u2) = (scale(sub(c, pa), 1.0 / l1), scale(sub(pb, c), 1.0 / l2));
+    let cos = dot(u1, u2).clamp(-1.0, 1.0);
+    let turn = cos.acos();
+    // Straight on (nothing to round) or turned back (no arc of finite radius).
+    if !(1e-6..=std::f64::consts::PI - 1e-3).contains(&turn) {
+        return straight(pa, pb);
+    }
+    let tl = l1.min(l2);
+    let radius = tl / (0.5 * turn).tan();
+    let (t1, t2) = (sub(c, scale(u1, tl)), add(c, scale(u2, tl)));
+    // Centre on the inner bisector; e1 from the centre to the first tangent point, e2 = u1 the
+    // direction of travel there.
+    let inward = sub(u2, u1);
+    let centre = add(c, scale(inward, radius / (0.5 * turn).cos() / norm(inward)));
+    let e1 = scale(sub(t1, centre), 1.0 / radius);
+    let mut out = straight(pa, t1);
+    if dist(pa, t1) > 1e-9 {
+        out.push(t1);
+    }
+    let n = (radius * turn / step).ceil().max(1.0) as usize;
+    for k in 1..n {
+        let a = turn * k as f64 / n as f64;
+        out.push(add(
+            centre,
+            add(scale(e1, radius * a.cos()), scale(u1, radius * a.sin())),
+        ));
+    }
+    if dist(t2, pb) > 1e-9 {
+        out.push(t2);
+        out.extend(straight(t2, pb));
+    }
+    out
+}
+
+/// [`corner_bridge_points`] for a corner found in plan: the path is rounded in plan, and its
+/// height follows the cubic Hermite between the ends' heights with the ends' slopes (`ta`, `tb`
+/// outward unit tangents), so a cable sagging between its brackets dips on the hidden stretch as
+/// its ends say.
+pub fn plan_corner_bridge_points(pa: V3, ta: V3, c: V3, pb: V3, tb: V3, step: f64) -> Vec<V3> {
+    let flat = |p: V3| [p[0], p[1], 0.0];
+    let mut pts = corner_bridge_points(flat(pa), flat(c), flat(pb), step);
+    let mut s = Vec::with_capacity(pts.len() + 1);
+    let mut prev = flat(pa);
+    let mut acc = 0.0;
+    for p in &pts {
+        acc += dist(prev, *p);
+        s.push(acc);
+        prev = *p;
+    }
+    let total = acc + dist(prev, flat(pb));
+    if total < 1e-9 {
+        return pts;
+    }
+    let slope = |t: V3| {
+        let h = t[0].hypot(t[1]);
+        if h < 1e-6 {
+            0.0
+        } else {
+            t[2] / h
+        }
+    };
+    // dz/ds along the way from pa to pb: outward at pa, inward at pb.
+    let (m0, m1) = (slope(ta) * total, -slope(tb) * total);
+    for (p, &si) in pts.iter_mut().zip(&s) {
+        let u = si / total;
+        let (u2, u3) = (u * u, u * u * u);
+        p[2] = (2.0 * u3 - 3.0 * u2 + 1.0) * pa[2]
+            + (u3 - 2.0 * u2 + u) * m0
+            + (-2.0 * u3 + 3.0 * u2) * pb[2]
+            + (u3 - u2) * m1;
+    }
+    pts
+}
+
 /// Joins branches across gaps into cables.
 pub fn join(branches: &[Branch], tp: &TraceParams) -> Vec<RawCable> {
     let nb = branches.len();
@@ -407,6 +495,30 @@ fn ends_out(pts: &[V3]) -> (V3, V3) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Round a plan corner the bridge keeps to the arc in plan and dips as the ends' slopes say:
+    /// a cable sagging between its brackets (both ends sloping down 5 % towards the hidden
+    /// stretch, at one height) is lowest half-way.
+    #[test]
+    fn a_plan_corner_bridge_sags_as_its_ends_slope() {
+        let g = 0.05;
+        let n = (1.0f64 + g * g).sqrt();
+        // corner (1, 0) of legs 1 m: arc of radius 1 about (0, 1) from (0, 0) to (1, 1)
+        let (pa, pb) = ([0.0, 0.0, 0.5], [1.0, 1.0, 0.5]);
+        let (ta, tb) = ([1.0 / n, 0.0, -g / n], [0.0, 1.0 / n, -g / n]);
+        let pts = plan_corner_bridge_points(pa, ta, [1.0, 0.0, 0.5], pb, tb, 0.02);
+        assert!(pts.len() > 70);
+        for p in &pts {
+            assert!((p[0].hypot(p[1] - 1.0) - 1.0).abs() < 1e-9, "{p:?} off the arc");
+            assert!(p[2] < 0.5);
+        }
+        let low = pts.iter().map(|p| p[2]).fold(f64::INFINITY, f64::min);
+        let mid = pts[pts.len() / 2];
+        assert!((mid[2] - low).abs() < 1e-4, "lowest half-way");
+        // the Hermite sag of a path of length L with end slopes g: L g / 4
+        let len = std::f64::consts::FRAC_PI_2;
+        assert!((0.5 - low - len * g / 4.0).abs() < 1e-3, "sag {}", 0.5 - low);
+    }
 
     #[test]
     fn bridges_a_bend_and_keeps_parallel_cables_apart() {
