@@ -263,13 +263,20 @@ fn bridge_cost(pa: V3, ta: V3, ra: f64, pb: V3, tb: V3, rb: f64, max_gap: f64, h
     Some(d / max_gap + (a1 + a2) / std::f64::consts::FRAC_PI_2 + 2.0 * (ra - rb).abs() / ra.max(rb))
 }
 
-fn hermite(p0: V3, m0: V3, p1: V3, m1: V3, s: f64) -> V3 {
+/// The cubic Hermite basis at `s` in [0, 1]: the weights of p0, m0, p1, m1.
+fn hermite_basis(s: f64) -> [f64; 4] {
     let s2 = s * s;
     let s3 = s2 * s;
-    let h00 = 2.0 * s3 - 3.0 * s2 + 1.0;
-    let h10 = s3 - 2.0 * s2 + s;
-    let h01 = -2.0 * s3 + 3.0 * s2;
-    let h11 = s3 - s2;
+    [
+        2.0 * s3 - 3.0 * s2 + 1.0,
+        s3 - 2.0 * s2 + s,
+        -2.0 * s3 + 3.0 * s2,
+        s3 - s2,
+    ]
+}
+
+fn hermite(p0: V3, m0: V3, p1: V3, m1: V3, s: f64) -> V3 {
+    let [h00, h10, h01, h11] = hermite_basis(s);
     add(
         add(scale(p0, h00), scale(m0, h10)),
         add(scale(p1, h01), scale(m1, h11)),
@@ -365,12 +372,8 @@ pub fn plan_corner_bridge_points(pa: V3, ta: V3, c: V3, pb: V3, tb: V3, step: f6
     // dz/ds along the way from pa to pb: outward at pa, inward at pb.
     let (m0, m1) = (slope(ta) * total, -slope(tb) * total);
     for (p, &si) in pts.iter_mut().zip(&s) {
-        let u = si / total;
-        let (u2, u3) = (u * u, u * u * u);
-        p[2] = (2.0 * u3 - 3.0 * u2 + 1.0) * pa[2]
-            + (u3 - 2.0 * u2 + u) * m0
-            + (-2.0 * u3 + 3.0 * u2) * pb[2]
-            + (u3 - u2) * m1;
+        let h = hermite_basis(si / total);
+        p[2] = h[0] * pa[2] + h[1] * m0 + h[2] * pb[2] + h[3] * m1;
     }
     pts
 }
