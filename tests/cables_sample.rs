@@ -259,7 +259,9 @@ fn sample_wells_measured_levels() {
 // Regression levels measured on this generator (docs/algorithms/cables.md), with a small margin.
 // Measured (12 wells, main 2026-12-18, with the touching-pair partner search): worst median
 // centreline error 3.6 mm (straight s2), worst ghost share 14.7 %, worst count error 3, mean
-// coverage 0.536 (of 0.757 observed), total count error 16, 3 of 12 counts exact. The stage
+// coverage 0.536 (of 0.757 observed), total count error 16, 3 of 12 counts exact. Session 25
+// (2026-12-24): worst ghost share 9.1 %, worst count error 4 (cross s3), mean coverage 0.553,
+// total count error 7, 8 of 12 exact. The stage
 // amplifies round-off (docs/algorithms/cables.md), so a change that only alters last bits can move
 // the counts by a few. The median-error level is the 5 mm target.
 const LEVEL_MEDIAN_ERROR: f64 = 0.005;
@@ -267,3 +269,38 @@ const LEVEL_GHOSTS: f64 = 0.17;
 const LEVEL_COUNT: usize = 4;
 const LEVEL_MEAN_COVERAGE: f64 = 0.51;
 const LEVEL_TOTAL_COUNT_ERROR: usize = 19;
+
+/// A sparse scan whose interior is half dense (cables next to the scanners, the rest far off) goes
+/// through the normal-free fits: 60k tee-s19 has its 24th neighbour within 5 cm at half of its
+/// working points (three quarters of a 1M scan's are). Through the normal-based fits, as when the
+/// median point decided, it gave 1 cable of 7 and a mean coverage of 0.04.
+#[test]
+fn a_half_dense_sparse_scan_takes_the_sparse_fits() {
+    let s = generate(&SampleOptions {
+        kind: WellKind::Tee,
+        seed: 19,
+        ..Default::default()
+    })
+    .unwrap();
+    let rec = wellbim::pipeline::reconstruct(
+        &s.cloud,
+        wellbim::pipeline::types::Source {
+            path: "tee-s19.ply".into(),
+            points: s.cloud.len(),
+            sha256: String::new(),
+        },
+        &Default::default(),
+        &wellbim::Progress::hidden(),
+    )
+    .unwrap();
+    let m = cable_metrics(&rec.cables, &s.truth.cables);
+    let mean_cov = m.cables.iter().map(|c| c.coverage).sum::<f64>() / m.cables.len() as f64;
+    eprintln!(
+        "tee s19 through the pipeline: {} of {} cables, mean coverage {mean_cov:.3}, ghosts {:.3}",
+        m.found_count, m.true_count, m.ghost_fraction
+    );
+    assert_eq!(m.true_count, 7);
+    assert!(m.found_count >= 5, "{} cables found", m.found_count);
+    assert!(mean_cov >= 0.35, "mean coverage {mean_cov:.3}");
+    assert!(m.ghost_fraction <= 0.1, "ghosts {:.3}", m.ghost_fraction);
+}

@@ -608,7 +608,7 @@ fn sample_network_real_pipeline() {
     assert!(truth == 93 && found >= 89, "1M: {found} of {truth} true links");
     let (found, false_links, truth) = totals[&40_000];
     assert!(
-        truth == 93 && found >= 47 && false_links <= 10,
+        truth == 93 && found >= 52 && false_links <= 9,
         "40k: {found} of {truth} true links, {false_links} false"
     );
 }

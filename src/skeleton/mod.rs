@@ -267,11 +267,14 @@ pub fn prepare_cables(interior: &PointCloud, ctx: &CableContext, opts: &CableOpt
     }
     // 1. Density and voxel downsampling.
     // Density probe on a fine working cloud: dense scans (about two dozen points within 5 cm) have
-    // reliable normals and use the normal-based fits; sparse ones the normal-free fits. The raw
+    // reliable normals and use the normal-based fits; sparse ones the normal-free fits. A scan is
+    // dense when three quarters of its working points are: density falls with range, and a sparse
+    // scan's interior can be half dense (the cables next to the scanner), where the normal-based
+    // fits lose every distant cable (docs/algorithms/cables.md, step 1). The raw
     // spacing and the fine cloud (with its index and density) do not depend on each other: side
     // by side (the k-d tree builds are serial).
     let fine_voxel = opts.voxel.unwrap_or(opts.min_radius / 3.0);
-    let (spacing, (fine, fine_index, d24)) = rayon::join(
+    let (spacing, (fine, fine_index, d24, d24_q75)) = rayon::join(
         || {
             if ctx.spacing.is_finite() && ctx.spacing > 0.0 {
                 ctx.spacing
@@ -283,17 +286,17 @@ pub fn prepare_cables(interior: &PointCloud, ctx: &CableContext, opts: &CableOpt
         || {
             let fine = prep::voxel_centroids(&raw, fine_voxel);
             if fine.len() < 30 {
-                return (fine, None, 0.0);
+                return (fine, None, 0.0, 0.0);
             }
             let fine_index = SpatialIndex::new(&fine);
-            let d24 = prep::kth_neighbour_distance(&fine, &fine_index, 24);
-            (fine, Some(fine_index), d24)
+            let q = prep::kth_neighbour_quantiles(&fine, &fine_index, 24, &[0.5, 0.75]);
+            (fine, Some(fine_index), q[0], q[1])
         },
     );
     let Some(fine_index) = fine_index else {
         return Ok(empty_report(None, fine.len()).into());
     };
-    let dense = d24 <= 0.05;
+    let dense = d24_q75 <= DENSE_D24;
     let (voxel, pts, index) = if dense {
         let v = opts
             .voxel
@@ -648,6 +651,7 @@ fn complete_prepared(p: Prepared, contour: &[[f64; 2]], segments: &[Segment]) ->
         timings.push((name, (now - clock).as_secs_f64() * 1000.0));
         clock = now;
     };
+    drop_in_wall(&mut keep, &ctx.contour);
     // 7. Growth along each cable's own axis, then one more refinement of the grown cables.
     if opts.grow {
         let gp = grow::GrowParams {
@@ -703,6 +707,41 @@ fn complete_prepared(p: Prepared, contour: &[[f64; 2]], segments: &[Segment]) ->
         timings,
         debug,
     })
+}
+
+/// A working point is dense when its 24th neighbour lies within this distance (metres); the scan
+/// is dense when three quarters of its working points are (step 1).
+const DENSE_D24: f64 = 0.05;
+
+/// How far (metres, or this share of its radius when more) a tube may reach into the wall all along
+/// its length and still be a cable: a cable lies against a wall at best, and its fitted radius and
+/// the outline err by up to a centimetre or so (60k cross-s8: 1.3 cm), while a circle fitted to a
+/// box on the wall has its axis about at the wall's face (1.8-3.3 cm in, half a radius or more).
+const WALL_PENETRATION: [f64; 2] = [0.015, 0.5];
+
+/// Drops pieces that lie in the wall all along their length (step 6c): at every centreline point
+/// the axis' signed plan distance to the outline (positive inside) is less than the radius by more
+/// than [`WALL_PENETRATION`]. A box or channel standing on a wall (a rack post) fits circles whose
+/// axis is nearer the wall than their radius, and the normal-free fits of sparse scans take its
+/// edge for an arc; a cable that enters its duct reaches into the wall at one end only.
+fn drop_in_wall(cables: &mut Vec<refine::Refined>, contour: &[[f64; 2]]) {
+    if contour.len() < 3 {
+        return;
+    }
+    cables.retain(|c| {
+        let limit = c.radius - WALL_PENETRATION[0].max(WALL_PENETRATION[1] * c.radius);
+        c.pts.is_empty()
+            || c.pts.iter().any(|p| {
+                let q = [p[0], p[1]];
+                let d = crate::model::polygon::boundary_distance(contour, q);
+                let signed = if crate::model::polygon::contains(contour, q) {
+                    d
+                } else {
+                    -d
+                };
+                signed >= limit
+            })
+    });
 }
 
 /// Least rise per length of a ladder member (0.85 ≈ 32° from vertical: ladders in wells lean, and a
@@ -1685,6 +1724,29 @@ mod tests {
             assert!((end[0] - want).abs() < 1e-9, "{start:?} -> {end:?}");
             assert!((c.radius - if want == 1.5 { 0.040 } else { 0.047 }).abs() < 1e-9);
         }
+    }
+
+    #[test]
+    fn a_box_on_the_wall_is_dropped_and_a_cable_against_it_kept() {
+        // a 4 x 3 m room; pieces along the wall y = 0 (at the axis offsets y, radius r)
+        let room = [[0.0, 0.0], [4.0, 0.0], [4.0, 3.0], [0.0, 3.0]];
+        let mut pieces = vec![
+            // a circle fitted to a rack post: its axis 1.4 cm off the wall, radius 4.7 cm
+            piece(1.0, 1.6, 0.014, 0.047),
+            // a 4.1 cm cable lying on the wall, its fitted axis 1.3 cm nearer than its radius
+            piece(1.0, 2.0, 0.028, 0.041),
+            // a cable free of the wall
+            piece(1.0, 2.0, 0.3, 0.03),
+            // a cable that enters its duct in the wall x = 0 (its first 6 cm inside the wall)
+            piece(-0.06, 0.94, 1.0, 0.03),
+        ];
+        drop_in_wall(&mut pieces, &room);
+        assert_eq!(pieces.len(), 3);
+        assert!(pieces.iter().all(|c| c.radius != 0.047));
+        // without an outline nothing is dropped
+        let mut all = vec![piece(1.0, 1.6, 0.014, 0.047)];
+        drop_in_wall(&mut all, &[]);
+        assert_eq!(all.len(), 1);
     }
 
     #[test]

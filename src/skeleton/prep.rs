@@ -90,8 +90,15 @@ pub fn measure_spacing(points: &[V3], index: &SpatialIndex) -> f64 {
 
 /// Median distance to the `k`-th nearest neighbour over a deterministic subsample (≤ 2000 points).
 pub fn kth_neighbour_distance(points: &[V3], index: &SpatialIndex, k: usize) -> f64 {
+    kth_neighbour_quantiles(points, index, k, &[0.5])[0]
+}
+
+/// Quantiles `qs` (each in [0, 1]: the value at sorted position ⌊q n⌋) of the distance to the
+/// `k`-th nearest neighbour over a deterministic subsample (≤ 2000 points); zeros when there are
+/// no more than `k` points.
+pub fn kth_neighbour_quantiles(points: &[V3], index: &SpatialIndex, k: usize, qs: &[f64]) -> Vec<f64> {
     if points.len() <= k {
-        return 0.0;
+        return vec![0.0; qs.len()];
     }
     let step = (points.len() / 2000).max(1);
     let picks: Vec<usize> = (0..points.len()).step_by(step).collect();
@@ -100,11 +107,12 @@ pub fn kth_neighbour_distance(points: &[V3], index: &SpatialIndex, k: usize) -> 
         .filter_map(|&i| index.nearest(&points[i], k + 1).last().map(|n| n.1))
         .collect();
     if d.is_empty() {
-        return 0.0;
+        return vec![0.0; qs.len()];
     }
-    let m = d.len() / 2;
-    d.select_nth_unstable_by(m, f64::total_cmp);
-    d[m]
+    d.sort_unstable_by(f64::total_cmp);
+    qs.iter()
+        .map(|q| d[((q.clamp(0.0, 1.0) * d.len() as f64) as usize).min(d.len() - 1)])
+        .collect()
 }
 
 /// Per-point unit normal (unoriented) and local thickness (RMS distance of the neighbours to their
