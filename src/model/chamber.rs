@@ -1,7 +1,9 @@
 //! The chamber solid: the floor outline extruded from the floor to the ceiling, with the neck shaft
 //! standing on the ceiling over its opening, as one closed, outward-oriented solid.
 
-use super::polygon::{boundary_distance, clean_ring, contains, is_simple, triangulate_with_holes};
+use super::polygon::{
+    boundary_distance, clean_ring, contains, is_simple, signed_distance, triangulate_with_holes,
+};
 use super::{Mesh, PolySolid};
 use crate::db::assets::NeckAsset;
 use crate::error::{Error, Result};
@@ -369,7 +371,7 @@ pub fn chamber_structure(
         || shape
             .outline
             .iter()
-            .any(|p| !contains(&outer, *p) || boundary_distance(&outer, *p) < 0.5 * thickness)
+            .any(|p| signed_distance(&outer, *p) < 0.5 * thickness)
     {
         return Err(Error::Invalid(format!(
             "{what}: the outline offset by the wall thickness {thickness} m is not a simple ring around it"

@@ -127,6 +127,16 @@ pub fn boundary_distance(ring: &[[f64; 2]], p: [f64; 2]) -> f64 {
     best
 }
 
+/// Distance from `p` to the ring's boundary, positive inside the ring and negative outside.
+pub fn signed_distance(ring: &[[f64; 2]], p: [f64; 2]) -> f64 {
+    let d = boundary_distance(ring, p);
+    if contains(ring, p) {
+        d
+    } else {
+        -d
+    }
+}
+
 /// True when no two non-adjacent edges of the ring intersect.
 pub fn is_simple(ring: &[[f64; 2]]) -> bool {
     let n = ring.len();

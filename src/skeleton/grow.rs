@@ -150,9 +150,7 @@ pub(crate) fn inside(p: V3, b: &Bounds, margin: f64) -> bool {
     if b.contour.len() < 3 {
         return true;
     }
-    let q = [p[0], p[1]];
-    crate::model::polygon::contains(b.contour, q)
-        && crate::model::polygon::boundary_distance(b.contour, q) > margin
+    crate::model::polygon::signed_distance(b.contour, [p[0], p[1]]) > margin
 }
 
 /// One slab fit ahead of `o` along `t`: the centre of the fixed-radius circle through the free

@@ -731,16 +731,9 @@ fn drop_in_wall(cables: &mut Vec<refine::Refined>, contour: &[[f64; 2]]) {
     cables.retain(|c| {
         let limit = c.radius - WALL_PENETRATION[0].max(WALL_PENETRATION[1] * c.radius);
         c.pts.is_empty()
-            || c.pts.iter().any(|p| {
-                let q = [p[0], p[1]];
-                let d = crate::model::polygon::boundary_distance(contour, q);
-                let signed = if crate::model::polygon::contains(contour, q) {
-                    d
-                } else {
-                    -d
-                };
-                signed >= limit
-            })
+            || c.pts
+                .iter()
+                .any(|p| crate::model::polygon::signed_distance(contour, [p[0], p[1]]) >= limit)
     });
 }
 
