@@ -176,6 +176,16 @@ fn clutter_in_a_sharp_corner_is_no_fillet() {
     assert_seeds_meet_the_targets(WellKind::Cross, &[22]);
 }
 
+/// A bracket rack standing in a sharp corner (straight seed 98, a seed outside the tuning sweeps
+/// of seeds 1-75: 167 bracket points up to 20 cm into the turn) fitted a 0.31 m fillet in front of
+/// the corner, 12.8 cm off, although 566 wall points show both walls running on into it. A fillet
+/// hides its corner: wall points on both walls between the tangent points and the corner make it
+/// sharp.
+#[test]
+fn a_rack_in_a_sharp_corner_is_no_fillet() {
+    assert_seeds_meet_the_targets(WellKind::Straight, &[98]);
+}
+
 /// A reflex corner whose rounding no wall point shows (cross seeds 12 and 8): its sharp point lies
 /// in the open, 7.5 and 5.7 cm into the chamber. The outline of the floor seen around it is the
 /// evidence of the rounding, and the fillet is fitted to it.

@@ -1021,6 +1021,7 @@ fn corners_pass(prims: Vec<Prim>, l: &[[f64; 2]], walls: &[[f64; 2]], tol: f64, 
                     && la.at(*t1) <= la.at(l[(prims[a].s + prims[a].len) % l.len()]) + reach
                     && metrics::dist(*t1, corner) <= reach
                     && metrics::dist(*t2, corner) <= reach
+                    && !sharp_point_seen(&la, &lb, corner, (c, *t1, *t2), off, walls, typical.max(local))
             })
         } else {
             None
@@ -1088,6 +1089,42 @@ fn corners_pass(prims: Vec<Prim>, l: &[[f64; 2]], walls: &[[f64; 2]], tol: f64, 
 /// parts, and a part counts when one of `pts` lies in it.
 /// A clump of clutter inside an unseen corner can fit a circle; a wall that really turns leaves
 /// points all along the turn (cable shadows may hide a part of it).
+/// Whether the scan saw both walls run on to their sharp intersection `corner` behind a fillet
+/// `(c, t1, t2)` (`t1` on `la`, `t2` on `lb`). A rounded corner hides that point: between each
+/// tangent point and the corner the wall is solid behind the arc, and no station sees it. Wall
+/// points there, on a line (within `off`) and off the arc (beyond 2 `off`), are a sharp corner
+/// with something standing in the turn (a bracket rack, 60k straight-s98: 167 bracket points up
+/// to 20 cm into the turn drew a 0.31 m fillet in front of 566 wall points at the corner). Both
+/// walls must show it, each with wall points at a wall's density (≥ 15 % of `density` per metre)
+/// over its hidden stretch, and at least [`MIN_SHARP`].
+fn sharp_point_seen(
+    la: &Line,
+    lb: &Line,
+    corner: [f64; 2],
+    (c, t1, t2): (&Circle, [f64; 2], [f64; 2]),
+    off: f64,
+    walls: &[[f64; 2]],
+    density: f64,
+) -> bool {
+    let seen = |line: &Line, t: [f64; 2]| {
+        let (lo, hi) = {
+            let (x, y) = (line.at(t), line.at(corner));
+            (x.min(y), x.max(y))
+        };
+        let n = fit_points(walls)
+            .filter(|q| {
+                let a = line.at(**q);
+                a >= lo && a <= hi && line.side(**q).abs() <= off && c.arc_dist(t1, t2, **q) > 2.0 * off
+            })
+            .count();
+        n >= MIN_SHARP && n as f64 >= 0.15 * density * (hi - lo)
+    };
+    seen(la, t1) && seen(lb, t2)
+}
+
+/// Fewest wall points on each line behind a fillet that show its corner sharp.
+const MIN_SHARP: usize = 5;
+
 fn spread_along(c: &Circle, t1: [f64; 2], t2: [f64; 2], off: f64, pts: &[[f64; 2]]) -> f64 {
     let (a1, a2) = (sub(t1, c.c), sub(t2, c.c));
     let sweep = cross(a1, a2).atan2(dot(a1, a2));
