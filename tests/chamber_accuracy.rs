@@ -186,6 +186,14 @@ fn a_rack_in_a_sharp_corner_is_no_fillet() {
     assert_seeds_meet_the_targets(WellKind::Straight, &[98]);
 }
 
+/// A 0.72 m outer fillet (1M corner seed 42, outside the tuning sweeps) whose first tangent point
+/// lies 0.82 m beyond the end of the outline's piece of its wall, just over the 0.8 m the corner
+/// model allowed: the corner came out sharp, 29.9 cm off.
+#[test]
+fn a_big_fillet_past_the_outlines_wall_piece_is_kept() {
+    assert_dense_cases_meet_the_targets(&[(WellKind::Corner, 42, 0.003)]);
+}
+
 /// A reflex corner whose rounding no wall point shows (cross seeds 12 and 8): its sharp point lies
 /// in the open, 7.5 and 5.7 cm into the chamber. The outline of the floor seen around it is the
 /// evidence of the rounding, and the fillet is fitted to it.

@@ -1018,7 +1018,7 @@ fn corners_pass(prims: Vec<Prim>, l: &[[f64; 2]], walls: &[[f64; 2]], tol: f64, 
                 c.r >= 0.01
                     && on(&(*c, *t1, *t2)) as f64 >= 0.15 * typical.max(local) * arc_len
                     && spread_along(c, *t1, *t2, off, &cand) >= FILLET_COVERAGE
-                    && la.at(*t1) <= la.at(l[(prims[a].s + prims[a].len) % l.len()]) + reach
+                    && la.at(*t1) <= la.at(l[(prims[a].s + prims[a].len) % l.len()]) + BEYOND_WALL * reach
                     && metrics::dist(*t1, corner) <= reach
                     && metrics::dist(*t2, corner) <= reach
                     && !sharp_point_seen(&la, &lb, corner, (c, *t1, *t2), off, walls, typical.max(local))
@@ -1084,11 +1084,6 @@ fn corners_pass(prims: Vec<Prim>, l: &[[f64; 2]], walls: &[[f64; 2]], tol: f64, 
     out
 }
 
-/// Share of a fillet's sweep (from tangent point `t1` to `t2`, without its ends within `off` of the
-/// lines) that has wall points on it: that part of the sweep is cut into [`COVERAGE_BINS`] equal
-/// parts, and a part counts when one of `pts` lies in it.
-/// A clump of clutter inside an unseen corner can fit a circle; a wall that really turns leaves
-/// points all along the turn (cable shadows may hide a part of it).
 /// Whether the scan saw both walls run on to their sharp intersection `corner` behind a fillet
 /// `(c, t1, t2)` (`t1` on `la`, `t2` on `lb`). A rounded corner hides that point: between each
 /// tangent point and the corner the wall is solid behind the arc, and no station sees it. Wall
@@ -1125,6 +1120,17 @@ fn sharp_point_seen(
 /// Fewest wall points on each line behind a fillet that show its corner sharp.
 const MIN_SHARP: usize = 5;
 
+/// How far (in units of the corner's `reach`) a fillet's first tangent point may lie beyond the
+/// end of the outline's piece of its arriving wall. 1 refused a 0.72 m fillet at 1M corner-s42
+/// (seeds 26-50) whose tangent point lay 0.82 m beyond it, where reach is 0.8 m: the outline
+/// leaves the wall early along so big a turn. That corner was drawn sharp, 29.9 cm off.
+const BEYOND_WALL: f64 = 1.25;
+
+/// Share of a fillet's sweep (from tangent point `t1` to `t2`, without its ends within `off` of the
+/// lines) that has wall points on it: that part of the sweep is cut into [`COVERAGE_BINS`] equal
+/// parts, and a part counts when one of `pts` lies in it.
+/// A clump of clutter inside an unseen corner can fit a circle; a wall that really turns leaves
+/// points all along the turn (cable shadows may hide a part of it).
 fn spread_along(c: &Circle, t1: [f64; 2], t2: [f64; 2], off: f64, pts: &[[f64; 2]]) -> f64 {
     let (a1, a2) = (sub(t1, c.c), sub(t2, c.c));
     let sweep = cross(a1, a2).atan2(dot(a1, a2));
