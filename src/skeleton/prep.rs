@@ -88,11 +88,6 @@ pub fn measure_spacing(points: &[V3], index: &SpatialIndex) -> f64 {
     d[m]
 }
 
-/// Median distance to the `k`-th nearest neighbour over a deterministic subsample (≤ 2000 points).
-pub fn kth_neighbour_distance(points: &[V3], index: &SpatialIndex, k: usize) -> f64 {
-    kth_neighbour_quantiles(points, index, k, &[0.5])[0]
-}
-
 /// Quantiles `qs` (each in [0, 1]: the value at sorted position ⌊q n⌋) of the distance to the
 /// `k`-th nearest neighbour over a deterministic subsample (≤ 2000 points); zeros when there are
 /// no more than `k` points.
