@@ -194,6 +194,22 @@ fn a_big_fillet_past_the_outlines_wall_piece_is_kept() {
     assert_dense_cases_meet_the_targets(&[(WellKind::Corner, 42, 0.003)]);
 }
 
+/// A sharp corner whose floor is hidden along one wall (60k cross seed 86, outside the tuning
+/// sweeps): the outline bends in along that wall, its piece there is an arc of 4.6 m radius, and
+/// the outline's assembly replaced it by a 0.61 m fillet to the next wall, cutting 474 wall points
+/// off the chamber: 23.7 cm off. A fillet of the outline's own arc is refused when it cuts wall
+/// points off. The corner left is that bent arc's junction, 3.4 cm off: all targets but the 3 cm
+/// Hausdorff distance.
+#[test]
+fn a_fillet_is_not_drawn_in_front_of_wall_points() {
+    let m = run(WellKind::Cross, 86, SampleOptions::default().noise);
+    assert!(m.hausdorff <= 0.04, "Hausdorff {:.3} m", m.hausdorff);
+    assert!(
+        m.iou >= 0.99 && m.vertices_within >= 0.97 && m.outline_within >= 0.98,
+        "{m:?}"
+    );
+}
+
 /// A reflex corner whose rounding no wall point shows (cross seeds 12 and 8): its sharp point lies
 /// in the open, 7.5 and 5.7 cm into the chamber. The outline of the floor seen around it is the
 /// evidence of the rounding, and the fillet is fitted to it.

@@ -803,21 +803,23 @@ fn own_share(prims: &[Prim], i: usize) -> f64 {
 /// Corners between long walls: the short pieces between two long lines are replaced by a fillet
 /// arc when the wall points near the lines' intersection leave both lines on the inner side of the
 /// turn (a rounded corner), else by nothing (a sharp corner at the intersection).
+/// The median wall points per metre of the pieces at least [`LONG`]: a wall's density.
+fn typical_density(prims: &[Prim], l: &[[f64; 2]]) -> f64 {
+    let mut dens: Vec<f64> = prims
+        .iter()
+        .map(|p| (p, rough_len(p, l)))
+        .filter(|(_, len)| *len >= LONG)
+        .map(|(p, len)| p.walls as f64 / len)
+        .collect();
+    dens.sort_by(|a, b| a.total_cmp(b));
+    dens.get(dens.len() / 2).copied().unwrap_or(0.0)
+}
+
 fn corners_pass(prims: Vec<Prim>, l: &[[f64; 2]], walls: &[[f64; 2]], tol: f64, max_r: f64) -> Vec<Prim> {
-    let typical_density = |prims: &[Prim]| {
-        let mut dens: Vec<f64> = prims
-            .iter()
-            .map(|p| (p, rough_len(p, l)))
-            .filter(|(_, len)| *len >= LONG)
-            .map(|(p, len)| p.walls as f64 / len)
-            .collect();
-        dens.sort_by(|a, b| a.total_cmp(b));
-        dens.get(dens.len() / 2).copied().unwrap_or(0.0)
-    };
     // Pieces with no wall behind them (far fewer wall points per metre than the typical wall: the
     // floor's edge at a gap in the walls, a duct mouth) go; their neighbours take their vertices,
     // and walls that were split by them join again.
-    let typical = typical_density(&prims);
+    let typical = typical_density(&prims, l);
     let orig = prims.clone();
     let mut kept: Vec<Prim> = Vec::with_capacity(prims.len());
     let mut lead = 0usize;
@@ -875,7 +877,7 @@ fn corners_pass(prims: Vec<Prim>, l: &[[f64; 2]], walls: &[[f64; 2]], tol: f64, 
     let prims = kept;
     let n = prims.len();
     let lens: Vec<f64> = prims.iter().map(|p| rough_len(p, l)).collect();
-    let typical = typical_density(&prims);
+    let typical = typical_density(&prims, l);
     // Long walls are lines with wall points along at least half of them; arcs and other pieces
     // between two of them that meet at an angle are the corner's shape (a fillet or nothing). A
     // chord across a corner no station saw has wall points at its two ends only, and a line
@@ -1117,6 +1119,32 @@ fn sharp_point_seen(
     seen(la, t1) && seen(lb, t2)
 }
 
+/// Whether a fillet `(c, t1, t2)` of the outline's own arc cuts wall points off the chamber: wall
+/// points in the triangle between its tangent points and the lines' `corner`, beyond 2 `off` outside
+/// the arc, at least [`MIN_SHARP`] and 15 % of a wall's `density` per metre of the two stretches.
+/// Behind a real rounded corner the wall is solid and the scan has nothing there.
+fn walls_cut_off(
+    corner: [f64; 2],
+    (c, t1, t2): (&Circle, [f64; 2], [f64; 2]),
+    off: f64,
+    walls: &[[f64; 2]],
+    density: f64,
+) -> bool {
+    let inside = |q: [f64; 2]| {
+        let (a, b, d) = (
+            cross(sub(corner, t1), sub(q, t1)),
+            cross(sub(t2, corner), sub(q, corner)),
+            cross(sub(t1, t2), sub(q, t2)),
+        );
+        (a >= 0.0 && b >= 0.0 && d >= 0.0) || (a <= 0.0 && b <= 0.0 && d <= 0.0)
+    };
+    let n = fit_points(walls)
+        .filter(|q| inside(**q) && metrics::dist(**q, c.c) > c.r + 2.0 * off)
+        .count();
+    let stretch = metrics::dist(t1, corner) + metrics::dist(t2, corner);
+    n >= MIN_SHARP && n as f64 >= 0.15 * density * stretch
+}
+
 /// Fewest wall points on each line behind a fillet that show its corner sharp.
 const MIN_SHARP: usize = 5;
 
@@ -1158,9 +1186,15 @@ const SCAN_BETTER: f64 = 0.6;
 /// Consecutive lines turning by more than this (cos 150°) are a hairpin, not a corner.
 const HAIRPIN_COS: f64 = -0.866;
 
-fn build(prims: &mut [Prim], l: &[[f64; 2]], tol: f64) -> std::result::Result<Vec<Segment>, usize> {
+fn build(
+    prims: &mut [Prim],
+    l: &[[f64; 2]],
+    walls: &[[f64; 2]],
+    tol: f64,
+) -> std::result::Result<Vec<Segment>, usize> {
     let n = prims.len();
     let m = l.len();
+    let density = typical_density(prims, l);
     let nominals: Vec<[f64; 2]> = prims.iter().map(|p| l[p.s % m]).collect();
     let nominal = |i: usize| nominals[i];
     let mut starts: Vec<Option<[f64; 2]>> = vec![None; n];
@@ -1176,7 +1210,17 @@ fn build(prims: &mut [Prim], l: &[[f64; 2]], tol: f64) -> std::result::Result<Ve
             }
             if let Some((fc, t1, t2)) = fit_fillet(&l1, &l2, &prims[j].support, c.r, NOISE_FLOOR, None) {
                 let ccw = cross(l1.d, l2.d) > 0.0;
-                if fc.r < 5.0 * c.r + 0.05 {
+                // The outline's own arc (the corner model checked its fillets) may be where the
+                // outline bends in along a wall whose floor is hidden: no fillet in front of wall
+                // points.
+                let off = (1.5 * tol)
+                    .max(4.0 * spread_sigma(&l1, &prims[i].support))
+                    .max(4.0 * spread_sigma(&l2, &prims[k].support));
+                let sharp = !prims[j].fillet
+                    && l1
+                        .intersect(&l2, 10f64.to_radians().sin())
+                        .is_some_and(|corner| walls_cut_off(corner, (&fc, t1, t2), off, walls, density));
+                if fc.r < 5.0 * c.r + 0.05 && !sharp {
                     prims[j].geom = Geom::Arc(fc, ccw);
                     ends[i] = Some(t1);
                     starts[j] = Some(t1);
@@ -1339,7 +1383,7 @@ pub(crate) fn vectorize(pts: &Prepared, outline: &[[f64; 2]], opts: &ContourOpti
         let mut tries = 0;
         while prims.len() >= 2 && tries < 64 {
             tries += 1;
-            match build(&mut prims, &l, tol) {
+            match build(&mut prims, &l, &pts.walls, tol) {
                 Ok(segs) => {
                     let c = sample(&segs);
                     if acceptable(&c, &l, reach) {
