@@ -800,9 +800,6 @@ fn own_share(prims: &[Prim], i: usize) -> f64 {
     own as f64 / p.support.len() as f64
 }
 
-/// Corners between long walls: the short pieces between two long lines are replaced by a fillet
-/// arc when the wall points near the lines' intersection leave both lines on the inner side of the
-/// turn (a rounded corner), else by nothing (a sharp corner at the intersection).
 /// The median wall points per metre of the pieces at least [`LONG`]: a wall's density.
 fn typical_density(prims: &[Prim], l: &[[f64; 2]]) -> f64 {
     let mut dens: Vec<f64> = prims
@@ -815,6 +812,17 @@ fn typical_density(prims: &[Prim], l: &[[f64; 2]]) -> f64 {
     dens.get(dens.len() / 2).copied().unwrap_or(0.0)
 }
 
+/// Noise band of the corner between lines `la` and `lb` (fitted to `sa` and `sb`): 1.5 `tol`, or
+/// 4 robust sigmas of either line's wall points when wider.
+fn corner_band(tol: f64, la: &Line, sa: &[[f64; 2]], lb: &Line, sb: &[[f64; 2]]) -> f64 {
+    (1.5 * tol)
+        .max(4.0 * spread_sigma(la, sa))
+        .max(4.0 * spread_sigma(lb, sb))
+}
+
+/// Corners between long walls: the short pieces between two long lines are replaced by a fillet
+/// arc when the wall points near the lines' intersection leave both lines on the inner side of the
+/// turn (a rounded corner), else by nothing (a sharp corner at the intersection).
 fn corners_pass(prims: Vec<Prim>, l: &[[f64; 2]], walls: &[[f64; 2]], tol: f64, max_r: f64) -> Vec<Prim> {
     // Pieces with no wall behind them (far fewer wall points per metre than the typical wall: the
     // floor's edge at a gap in the walls, a duct mouth) go; their neighbours take their vertices,
@@ -956,9 +964,7 @@ fn corners_pass(prims: Vec<Prim>, l: &[[f64; 2]], walls: &[[f64; 2]], tol: f64, 
         let far_a = metrics::dist(l[prims[a].s % l.len()], corner);
         let far_b = metrics::dist(l[(prims[b].s + prims[b].len) % l.len()], corner);
         let reach = (0.9 * far_a.min(far_b)).min(0.8);
-        let off = (1.5 * tol)
-            .max(4.0 * spread_sigma(&la, &prims[a].support))
-            .max(4.0 * spread_sigma(&lb, &prims[b].support));
+        let off = corner_band(tol, &la, &prims[a].support, &lb, &prims[b].support);
         let inside_turn = |q: &[f64; 2]| {
             metrics::dist(*q, corner) <= reach && turn * la.side(*q) > off && turn * lb.side(*q) > off
         };
@@ -1114,7 +1120,7 @@ fn sharp_point_seen(
                 a >= lo && a <= hi && line.side(**q).abs() <= off && c.arc_dist(t1, t2, **q) > 2.0 * off
             })
             .count();
-        n >= MIN_SHARP && n as f64 >= 0.15 * density * (hi - lo)
+        at_wall_density(n, density, hi - lo)
     };
     seen(la, t1) && seen(lb, t2)
 }
@@ -1141,8 +1147,13 @@ fn walls_cut_off(
     let n = fit_points(walls)
         .filter(|q| inside(**q) && metrics::dist(**q, c.c) > c.r + 2.0 * off)
         .count();
-    let stretch = metrics::dist(t1, corner) + metrics::dist(t2, corner);
-    n >= MIN_SHARP && n as f64 >= 0.15 * density * stretch
+    at_wall_density(n, density, metrics::dist(t1, corner) + metrics::dist(t2, corner))
+}
+
+/// `n` wall points are a wall seen over `len` metres: at least [`MIN_SHARP`], and at least 15 % of
+/// a wall's `density` per metre.
+fn at_wall_density(n: usize, density: f64, len: f64) -> bool {
+    n >= MIN_SHARP && n as f64 >= 0.15 * density * len
 }
 
 /// Fewest wall points on each line behind a fillet that show its corner sharp.
@@ -1213,13 +1224,11 @@ fn build(
                 // The outline's own arc (the corner model checked its fillets) may be where the
                 // outline bends in along a wall whose floor is hidden: no fillet in front of wall
                 // points.
-                let off = (1.5 * tol)
-                    .max(4.0 * spread_sigma(&l1, &prims[i].support))
-                    .max(4.0 * spread_sigma(&l2, &prims[k].support));
                 let sharp = !prims[j].fillet
-                    && l1
-                        .intersect(&l2, 10f64.to_radians().sin())
-                        .is_some_and(|corner| walls_cut_off(corner, (&fc, t1, t2), off, walls, density));
+                    && l1.intersect(&l2, 10f64.to_radians().sin()).is_some_and(|corner| {
+                        let off = corner_band(tol, &l1, &prims[i].support, &l2, &prims[k].support);
+                        walls_cut_off(corner, (&fc, t1, t2), off, walls, density)
+                    });
                 if fc.r < 5.0 * c.r + 0.05 && !sharp {
                     prims[j].geom = Geom::Arc(fc, ccw);
                     ends[i] = Some(t1);
