@@ -194,6 +194,16 @@ fn a_big_fillet_past_the_outlines_wall_piece_is_kept() {
     assert_dense_cases_meet_the_targets(&[(WellKind::Corner, 42, 0.003)]);
 }
 
+/// A reflex fillet next to the scanner in a well whose sparse far arm needs the footprint's 25 cm
+/// closing (1M tee seed 33, outside the tuning sweeps): the closing filled the fillet, so its 4800
+/// wall points lay up to 10 cm inside the footprint, beyond the 4.5 cm wall band, and the corner
+/// model drew the corner sharp: 6.7 cm off. The wall points of a corner the closing filled are
+/// taken from the tightest closing's edge.
+#[test]
+fn a_reflex_fillet_the_closing_filled_keeps_its_wall_points() {
+    assert_dense_cases_meet_the_targets(&[(WellKind::Tee, 33, 0.003)]);
+}
+
 /// A sharp corner whose floor is hidden along one wall (60k cross seed 86, outside the tuning
 /// sweeps): the outline bends in along that wall, its piece there is an arc of 4.6 m radius, and
 /// the outline's assembly replaced it by a 0.61 m fillet to the next wall, cutting 474 wall points

@@ -134,7 +134,9 @@ pub struct FootprintOptions {
     /// Points within this distance (metres) of the floor or ceiling plane are not wall points; the
     /// footprint takes points up to this far below the floor / above the ceiling.
     pub band: f64,
-    /// Points of the raw scan this deep (metres) or less inside the footprint are wall points.
+    /// Points of the raw scan this deep (metres) or less inside the footprint are wall points; so
+    /// are those this close to the edge of a reflex corner the closing filled
+    /// ([`Footprint::at_reflex_fill`]).
     pub wall_depth: f64,
 }
 
@@ -178,7 +180,7 @@ pub fn footprint_input(raw: &PointCloud, seg: &Segmentation, o: &FootprintOption
         .zip(&mid)
         .filter(|(q, &m)| {
             let d = fp.depth_at(**q);
-            m && d > 0.0 && d <= o.wall_depth
+            m && d > 0.0 && (d <= o.wall_depth || fp.at_reflex_fill(**q, o.wall_depth))
         })
         .map(|(q, _)| *q)
         .collect();

@@ -53,6 +53,24 @@ pub struct Footprint {
     pub radius: f64,
     /// Area (m²).
     pub area: f64,
+    /// Where the closing filled reflex corners that the tightest radius of the ladder follows;
+    /// `None` when the tightest radius was chosen or the closing filled no such corner.
+    pub reflex: Option<ReflexFill>,
+}
+
+/// A closing of radius r fills a reflex corner sharper than r (the walls turn into the chamber):
+/// the wall points there lie up to (√2 − 1) r inside the footprint at a right angle. The tightest
+/// closing of the ladder follows the walls into the corner. The cells the chosen closing adds to it
+/// form shallow regions at such corners (no deeper than r/2 + a cell) and deep ones where the tight
+/// closing leaked through a gap into the chamber; only the shallow ones are reflex fills.
+#[derive(Debug, Clone)]
+pub struct ReflexFill {
+    /// Depth (metres) of each cell inside the tightest closing; 0 outside it.
+    pub tight_depth: Vec<f32>,
+    /// Distance (metres) from each cell's centre to the nearest reflex-fill cell.
+    pub fill_distance: Vec<f32>,
+    /// Number of reflex-fill cells.
+    pub cells: usize,
 }
 
 impl Footprint {
@@ -75,6 +93,24 @@ impl Footprint {
             self.origin[0] + ((c % self.nx) as f64 + 0.5) * self.cell,
             self.origin[1] + ((c / self.nx) as f64 + 0.5) * self.cell,
         ]
+    }
+
+    /// True when `p` lies inside the tightest closing, at most `band` from its edge, and within
+    /// `band` of a reflex fill ([`ReflexFill`]): a wall point of a reflex corner the chosen closing
+    /// filled, however deep inside the footprint it lies.
+    pub fn at_reflex_fill(&self, p: [f64; 2], band: f64) -> bool {
+        let (Some(r), Some(c)) = (&self.reflex, self.cell_of(p)) else {
+            return false;
+        };
+        // Only a closing that fills a right angle deeper than the band hides wall points from it.
+        if (std::f64::consts::SQRT_2 - 1.0) * self.radius <= band {
+            return false;
+        }
+        let d = r.tight_depth[c] as f64;
+        d > 0.0
+            && d <= band
+            && r.fill_distance[c] as f64 <= band
+            && self.depth[c] as f64 <= 0.5 * self.radius + 2.0 * self.cell
     }
 
     /// Centres of the inside cells, every `step`-th cell in x and y.
@@ -205,16 +241,17 @@ fn flood_from_border(open: &[bool], nx: usize, ny: usize) -> Vec<bool> {
     out
 }
 
-/// Keeps the largest 4-connected region of `inside`.
-fn largest_region(inside: &mut [bool], nx: usize, ny: usize) {
+/// The 4-connected regions of `mask`: each cell's region (`u32::MAX` outside the mask) and each
+/// region's size, regions numbered in the order of their first cell.
+fn label_regions(mask: &[bool], nx: usize, ny: usize) -> (Vec<u32>, Vec<usize>) {
     let mut label = vec![u32::MAX; nx * ny];
-    let mut best = (0usize, u32::MAX);
+    let mut sizes = Vec::new();
     let mut stack = Vec::new();
-    let mut next = 0u32;
     for s in 0..nx * ny {
-        if !inside[s] || label[s] != u32::MAX {
+        if !mask[s] || label[s] != u32::MAX {
             continue;
         }
+        let next = sizes.len() as u32;
         label[s] = next;
         stack.push(s);
         let mut n = 0usize;
@@ -222,7 +259,7 @@ fn largest_region(inside: &mut [bool], nx: usize, ny: usize) {
             n += 1;
             let (ix, iy) = (c % nx, c / nx);
             let mut go = |j: usize, stack: &mut Vec<usize>| {
-                if inside[j] && label[j] == u32::MAX {
+                if mask[j] && label[j] == u32::MAX {
                     label[j] = next;
                     stack.push(j);
                 }
@@ -240,10 +277,19 @@ fn largest_region(inside: &mut [bool], nx: usize, ny: usize) {
                 go(c + nx, &mut stack);
             }
         }
+        sizes.push(n);
+    }
+    (label, sizes)
+}
+
+/// Keeps the largest 4-connected region of `inside` (the first of equal ones).
+fn largest_region(inside: &mut [bool], nx: usize, ny: usize) {
+    let (label, sizes) = label_regions(inside, nx, ny);
+    let mut best = (0usize, u32::MAX);
+    for (l, &n) in sizes.iter().enumerate() {
         if n > best.0 {
-            best = (n, next);
+            best = (n, l as u32);
         }
-        next += 1;
     }
     for (v, l) in inside.iter_mut().zip(&label) {
         *v = *v && *l == best.1;
@@ -305,21 +351,21 @@ pub fn footprint(xy: &[[f64; 2]], p: &FootprintParams) -> Option<Footprint> {
         return None;
     }
     let mut chosen = (rmax, big_inside, max_count);
+    // The tightest closing (the first radius tried), when a larger one is chosen.
+    let mut tightest: Option<Vec<bool>> = None;
     for &r in radii.iter().filter(|&&r| r < rmax) {
         let (inside, count) = close(r);
         if count as f64 >= p.area_share * max_count as f64 {
             chosen = (r, inside, count);
             break;
         }
+        if tightest.is_none() {
+            tightest = Some(inside);
+        }
     }
     let (radius, inside, count) = chosen;
-    let outside: Vec<bool> = inside.iter().map(|v| !v).collect();
-    let d = edt(&outside, nx, ny);
-    let depth: Vec<f32> = d
-        .iter()
-        .zip(&inside)
-        .map(|(&d2, &i)| if i { (d2.sqrt() * cell) as f32 } else { 0.0 })
-        .collect();
+    let depth = depth_map(&inside, nx, ny, cell);
+    let reflex = tightest.and_then(|t| reflex_fill(&inside, &depth, &t, radius, nx, ny, cell));
     Some(Footprint {
         origin,
         cell,
@@ -329,6 +375,94 @@ pub fn footprint(xy: &[[f64; 2]], p: &FootprintParams) -> Option<Footprint> {
         depth,
         radius,
         area: count as f64 * cell * cell,
+        reflex,
+    })
+}
+
+/// Depth (metres) of each cell of `inside` below its edge: the distance from its centre to the
+/// nearest outside cell centre; 0 outside.
+fn depth_map(inside: &[bool], nx: usize, ny: usize, cell: f64) -> Vec<f32> {
+    let outside: Vec<bool> = inside.iter().map(|v| !v).collect();
+    edt(&outside, nx, ny)
+        .iter()
+        .zip(inside)
+        .map(|(&d2, &i)| if i { (d2.sqrt() * cell) as f32 } else { 0.0 })
+        .collect()
+}
+
+/// The reflex fills ([`ReflexFill`]) of the closing `inside` (radius `radius`, cell depths `depth`)
+/// against the tightest closing `tight`; `None` when there are none.
+fn reflex_fill(
+    inside: &[bool],
+    depth: &[f32],
+    tight: &[bool],
+    radius: f64,
+    nx: usize,
+    ny: usize,
+    cell: f64,
+) -> Option<ReflexFill> {
+    let added: Vec<bool> = inside.iter().zip(tight).map(|(&i, &t)| i && !t).collect();
+    let (label, sizes) = label_regions(&added, nx, ny);
+    let mut deepest = vec![(0.0f32, 0usize); sizes.len()];
+    for (c, (&l, &d)) in label.iter().zip(depth).enumerate() {
+        if l != u32::MAX && d > deepest[l as usize].0 {
+            deepest[l as usize] = (d, c);
+        }
+    }
+    // A right-angled reflex corner's fill is (√2 − 1) r deep and (1 − π/4) r² in area; a fill
+    // deeper than r/2 + a cell or larger than r² is the tight closing's leak into the chamber or
+    // a bay of unseen floor at a wall gap.
+    let limit = (0.5 * radius + cell) as f32;
+    let max_cells = (radius / cell).powi(2).max(1.0) as usize;
+    // The closing rounds a reflex corner by an arc of radius r, concave seen from the chamber:
+    // beside the fill's mouth (the edge point nearest its deepest cell) less of a disc of radius
+    // r lies outside the footprint than the half a straight edge leaves (0.39 at a right angle).
+    // A bay at a straight wall has a straight mouth.
+    let concave = |c: usize| -> bool {
+        let (cx, cy) = ((c % nx) as i64, (c / nx) as i64);
+        let w = (depth[c] as f64 / cell).ceil() as i64 + 2;
+        let mut mouth: Option<(i64, i64, i64)> = None;
+        for y in (cy - w).max(0)..=(cy + w).min(ny as i64 - 1) {
+            for x in (cx - w).max(0)..=(cx + w).min(nx as i64 - 1) {
+                let d2 = (x - cx).pow(2) + (y - cy).pow(2);
+                if !inside[y as usize * nx + x as usize] && mouth.is_none_or(|m| d2 < m.2) {
+                    mouth = Some((x, y, d2));
+                }
+            }
+        }
+        let Some((mx, my, _)) = mouth else {
+            return false;
+        };
+        let rc = (radius / cell).round() as i64;
+        let (mut all, mut out) = (0usize, 0usize);
+        for y in (my - rc).max(0)..=(my + rc).min(ny as i64 - 1) {
+            for x in (mx - rc).max(0)..=(mx + rc).min(nx as i64 - 1) {
+                if (x - mx).pow(2) + (y - my).pow(2) <= rc * rc {
+                    all += 1;
+                    out += !inside[y as usize * nx + x as usize] as usize;
+                }
+            }
+        }
+        (out as f64) < 0.45 * all as f64
+    };
+    let keep: Vec<bool> = deepest
+        .iter()
+        .zip(&sizes)
+        .map(|(&(d, c), &n)| d <= limit && n <= max_cells && concave(c))
+        .collect();
+    let fill: Vec<bool> = label.iter().map(|&l| l != u32::MAX && keep[l as usize]).collect();
+    let cells = fill.iter().filter(|&&f| f).count();
+    if cells == 0 {
+        return None;
+    }
+    let fill_distance = edt(&fill, nx, ny)
+        .iter()
+        .map(|&d2| (d2.sqrt() * cell) as f32)
+        .collect();
+    Some(ReflexFill {
+        tight_depth: depth_map(tight, nx, ny, cell),
+        fill_distance,
+        cells,
     })
 }
 
@@ -457,5 +591,87 @@ mod tests {
         assert!(f.depth_at([0.6, 0.6]) > 0.5);
         assert!(f.depth_at([3.5, 0.6]) > 0.5, "the sparse arm is inside");
         assert_eq!(f.depth_at([3.0, 2.5]), 0.0, "the notch of the L is outside");
+    }
+
+    /// An L whose far arm is so sparse that the closing needs a big radius, which fills the L's
+    /// reflex corner, rounded by an 8 cm fillet: the fillet's wall points lie deeper inside the
+    /// footprint than a wall band, and the reflex fill finds them, not points inside the chamber,
+    /// nor those at the back of a bay of unseen floor behind a wall gap.
+    #[test]
+    fn a_filled_reflex_corner_keeps_its_wall_points() {
+        let mut r = Rng::new(7);
+        let (c, rf) = (1.2, 0.08);
+        let l: [[f64; 2]; 6] = [
+            [0.0, 0.0],
+            [4.0, 0.0],
+            [4.0, c],
+            [c + rf, c],
+            [c, c + rf],
+            [0.0, 3.0],
+        ];
+        let mut walls = Vec::new();
+        for i in [0, 1, 2, 4] {
+            let (a, b) = (l[i], if i == 4 { [c, 3.0] } else { l[i + 1] });
+            let len = (b[0] - a[0]).hypot(b[1] - a[1]);
+            for k in 0..(len / 0.01) as usize {
+                let t = k as f64 * 0.01 / len;
+                walls.push([a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])]);
+            }
+        }
+        for (a, b) in [([c, 3.0], [0.0, 3.0]), ([0.0, 3.0], [0.0, 0.0])] {
+            let len: f64 = (b[0] - a[0]) + (b[1] - a[1]);
+            for k in 0..(len.abs() / 0.01) as usize {
+                let t = k as f64 * 0.01 / len.abs();
+                walls.push([a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])]);
+            }
+        }
+        // The fillet: a quarter circle about (c + rf, c + rf), bulging into the chamber.
+        let arc = |deg: f64| {
+            let t = deg.to_radians();
+            [c + rf - rf * t.cos(), c + rf - rf * t.sin()]
+        };
+        walls.extend((0..=20).map(|k| arc(k as f64 * 4.5)));
+        // A bay of unseen floor behind a 30 cm gap in the first wall.
+        let bay = |q: &[f64; 2]| (0.4..0.7).contains(&q[0]) && q[1] < 0.08;
+        let mut pts: Vec<[f64; 2]> = walls
+            .iter()
+            // The far arm's walls seen in patches 0.5 m apart.
+            .filter(|q| q[0] <= 2.5 || (q[0] * 2.0).fract() <= 0.1)
+            .filter(|q| !bay(q))
+            .map(|q| [q[0] + r.gauss(0.0, 0.003), q[1] + r.gauss(0.0, 0.003)])
+            .collect();
+        for _ in 0..20_000 {
+            let q = [r.range(0.0, 4.0), r.range(0.0, 3.0)];
+            if (q[1] <= c || q[0] <= c) && (q[0] <= 2.5 || r.chance(0.01)) && !bay(&q) {
+                pts.push(q);
+            }
+        }
+        let f = footprint(&pts, &FootprintParams::default()).unwrap();
+        assert!(f.radius >= 0.13, "closing radius {}", f.radius);
+        let apex = arc(45.0);
+        assert!(
+            f.depth_at(apex) > 0.045,
+            "the fillet's apex lies {} m inside",
+            f.depth_at(apex)
+        );
+        for deg in [10.0, 30.0, 45.0, 60.0, 80.0] {
+            assert!(
+                f.at_reflex_fill(arc(deg), 0.045),
+                "the fillet at {deg}° is a wall point"
+            );
+        }
+        assert!(f.depth_at([0.55, 0.09]) > 0.045, "the bay is closed");
+        for q in [
+            [1.1, 1.1],
+            [0.6, 0.6],
+            [2.0, 1.1],
+            [1.1, 2.0],
+            [3.5, 0.6],
+            [0.55, 0.09],
+            [0.42, 0.05],
+        ] {
+            assert!(!f.at_reflex_fill(q, 0.045), "{q:?} is inside the chamber");
+        }
+        assert!(f.depth_at([0.0, 1.5]) <= 0.045, "a straight wall is at the edge");
     }
 }
