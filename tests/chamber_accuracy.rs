@@ -194,6 +194,17 @@ fn a_big_fillet_past_the_outlines_wall_piece_is_kept() {
     assert_dense_cases_meet_the_targets(&[(WellKind::Corner, 42, 0.003)]);
 }
 
+/// A far corner seen by a handful of wall points (straight seed 30): a clump of 12 points within
+/// 1.5 cm (a bracket post by the wall) made a 0.32 m line piece, and straddling two of its four
+/// bins it passed as a wall of its own, so the corner between the side wall and the end wall was
+/// not formed and the outline stood 14 cm out there. A long wall's points must spread over half
+/// of it. Straight seed 95 (outside the tuning sweeps, 7.4 cm at a far corner) is fixed by the
+/// same rule.
+#[test]
+fn a_clump_by_a_far_corner_is_no_wall() {
+    assert_seeds_meet_the_targets(WellKind::Straight, &[30, 95]);
+}
+
 /// A reflex fillet next to the scanner in a well whose sparse far arm needs the footprint's 25 cm
 /// closing (1M tee seed 33, outside the tuning sweeps): the closing filled the fillet, so its 4800
 /// wall points lay up to 10 cm inside the footprint, beyond the 4.5 cm wall band, and the corner

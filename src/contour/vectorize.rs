@@ -763,6 +763,17 @@ fn occupancy(p: &Prim, l: &[[f64; 2]]) -> f64 {
     bins.iter().filter(|b| **b).count() as f64 / nb as f64
 }
 
+/// The extent of `pts` along `line` (metres): the spread of their feet on it.
+fn extent_along(line: &Line, pts: &[[f64; 2]]) -> f64 {
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for q in pts {
+        let t = dot(sub(*q, line.p), line.d);
+        lo = lo.min(t);
+        hi = hi.max(t);
+    }
+    (hi - lo).max(0.0)
+}
+
 /// Lines this close in direction (sin of 2°) and offset are one wall ([`own_share`]).
 const SAME_LINE_SIN: f64 = 0.035;
 
@@ -890,10 +901,13 @@ fn corners_pass(prims: Vec<Prim>, l: &[[f64; 2]], walls: &[[f64; 2]], tol: f64, 
     // between two of them that meet at an angle are the corner's shape (a fillet or nothing). A
     // chord across a corner no station saw has wall points at its two ends only, and a line
     // fitted across a thinly scanned stretch has them in a few patches: neither is a wall.
+    // Its wall points must also spread over half of it: a clump in one spot (a bracket post by the
+    // wall) straddling two of a short piece's four bins gives no wall direction (straight-s30:
+    // 12 points within 1.5 cm made a 0.32 m "wall" at a far corner, which then stood 14 cm out).
     let mut long: Vec<bool> = (0..n)
         .map(|i| {
             lens[i] >= LONG
-                && matches!(prims[i].geom, Geom::Line(_))
+                && matches!(prims[i].geom, Geom::Line(la) if extent_along(&la, &prims[i].support) >= 0.5 * lens[i])
                 && prims[i].walls >= MIN_SUPPORT
                 && occupancy(&prims[i], l) >= 0.5
                 && own_share(&prims, i) >= 0.5
