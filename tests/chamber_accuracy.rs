@@ -205,6 +205,16 @@ fn a_clump_by_a_far_corner_is_no_wall() {
     assert_seeds_meet_the_targets(WellKind::Straight, &[30, 95]);
 }
 
+/// A far corner whose end wall is not seen near it (tee seed 38): 10 points of a bracket and
+/// outliers in front of the wall made a 0.25 m line piece 20° off the wall, which passed as a
+/// wall of its own, so the corner was cut by a chord from the side wall to the end wall, 23.5 cm
+/// off. A long wall shorter than 40 cm needs 20 wall points. Tee seed 67 (10.5 cm) is fixed by
+/// the same rule.
+#[test]
+fn a_short_piece_of_bracket_points_is_no_wall() {
+    assert_seeds_meet_the_targets(WellKind::Tee, &[38, 67]);
+}
+
 /// A reflex fillet next to the scanner in a well whose sparse far arm needs the footprint's 25 cm
 /// closing (1M tee seed 33, outside the tuning sweeps): the closing filled the fillet, so its 4800
 /// wall points lay up to 10 cm inside the footprint, beyond the 4.5 cm wall band, and the corner

@@ -904,11 +904,13 @@ fn corners_pass(prims: Vec<Prim>, l: &[[f64; 2]], walls: &[[f64; 2]], tol: f64, 
     // Its wall points must also spread over half of it: a clump in one spot (a bracket post by the
     // wall) straddling two of a short piece's four bins gives no wall direction (straight-s30:
     // 12 points within 1.5 cm made a 0.32 m "wall" at a far corner, which then stood 14 cm out).
+    // Below 40 cm it needs twice the support: 10 points of a bracket and outliers in front of a
+    // wall made a 0.25 m piece 20° off it, and the corner was cut by a chord (tee-s38, 23.5 cm).
     let mut long: Vec<bool> = (0..n)
         .map(|i| {
             lens[i] >= LONG
                 && matches!(prims[i].geom, Geom::Line(la) if extent_along(&la, &prims[i].support) >= 0.5 * lens[i])
-                && prims[i].walls >= MIN_SUPPORT
+                && prims[i].walls >= if lens[i] < 2.0 * LONG { 2 * MIN_SUPPORT } else { MIN_SUPPORT }
                 && occupancy(&prims[i], l) >= 0.5
                 && own_share(&prims, i) >= 0.5
         })
