@@ -215,6 +215,16 @@ fn a_short_piece_of_bracket_points_is_no_wall() {
     assert_seeds_meet_the_targets(WellKind::Tee, &[38, 67]);
 }
 
+/// A 43 cm gap in a wall beside a wide shadow on the floor (cross seed 48): the outline follows
+/// the shadow's edge into the chamber, so the pieces without wall points across the gap add up
+/// to 1.1 m, and a run of such pieces longer than 0.8 m (with 11 stray points) was taken for a
+/// barely scanned far arm and kept: 25.3 cm off. A run whose ends lie within 0.8 m of each other
+/// is a gap in the walls however far the outline wanders between them.
+#[test]
+fn a_wall_gap_beside_a_floor_shadow_is_no_arm() {
+    assert_seeds_meet_the_targets(WellKind::Cross, &[48]);
+}
+
 /// A reflex fillet next to the scanner in a well whose sparse far arm needs the footprint's 25 cm
 /// closing (1M tee seed 33, outside the tuning sweeps): the closing filled the fillet, so its 4800
 /// wall points lay up to 10 cm inside the footprint, beyond the 4.5 cm wall band, and the corner

@@ -864,10 +864,14 @@ fn corners_pass(prims: Vec<Prim>, l: &[[f64; 2]], walls: &[[f64; 2]], tol: f64, 
                 .take_while(|i| weak[*i])
                 .collect();
             // ... when it has wall points at all: behind a gap (a duct mouth, the shadow of a
-            // cable rack) the scan has none.
+            // cable rack) the scan has none; and when its ends are as far apart as an arm's
+            // mouth: along a floor shadow beside a 43 cm wall gap the outline wandered 1.1 m
+            // between the gap's ends (cross-s48, 25.3 cm).
             let len: f64 = run.iter().map(|i| rough_len(&prims[*i], l)).sum();
             let seen: usize = run.iter().map(|i| prims[*i].seen).sum();
-            if len > MAX_WALL_GAP && seen >= MIN_SUPPORT {
+            let (first, last) = (&prims[run[0]], &prims[run[run.len() - 1]]);
+            let chord = metrics::dist(l[first.s % l.len()], l[(last.s + last.len) % l.len()]);
+            if len > MAX_WALL_GAP && chord > MAX_WALL_GAP && seen >= MIN_SUPPORT {
                 for i in &run {
                     weak[*i] = false;
                 }
