@@ -60,9 +60,11 @@ pub struct Footprint {
 
 /// A closing of radius r fills a reflex corner sharper than r (the walls turn into the chamber):
 /// the wall points there lie up to (√2 − 1) r inside the footprint at a right angle. The tightest
-/// closing of the ladder follows the walls into the corner. The cells the chosen closing adds to it
-/// form shallow regions at such corners (no deeper than r/2 + a cell) and deep ones where the tight
-/// closing leaked through a gap into the chamber; only the shallow ones are reflex fills.
+/// closing of the ladder follows the walls into the corner. Of the regions of cells the chosen
+/// closing adds to it, those at such corners are shallow (no deeper than r/2 + a cell), small (no
+/// more than r²) and have a concave mouth; deeper or larger ones are where the tight closing leaked
+/// through a wall gap into the chamber, and those with a straight mouth are bays of unseen floor
+/// at a wall. Only the first are reflex fills.
 #[derive(Debug, Clone)]
 pub struct ReflexFill {
     /// Depth (metres) of each cell inside the tightest closing; 0 outside it.
