@@ -767,7 +767,7 @@ fn occupancy(p: &Prim, l: &[[f64; 2]]) -> f64 {
 fn extent_along(line: &Line, pts: &[[f64; 2]]) -> f64 {
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     for q in pts {
-        let t = dot(sub(*q, line.p), line.d);
+        let t = line.at(*q);
         lo = lo.min(t);
         hi = hi.max(t);
     }
@@ -1244,12 +1244,15 @@ fn build(
                 // The outline's own arc (the corner model checked its fillets) may be where the
                 // outline bends in along a wall whose floor is hidden: no fillet in front of wall
                 // points.
-                let sharp = !prims[j].fillet
-                    && l1.intersect(&l2, 10f64.to_radians().sin()).is_some_and(|corner| {
-                        let off = corner_band(tol, &l1, &prims[i].support, &l2, &prims[k].support);
-                        walls_cut_off(corner, (&fc, t1, t2), off, walls, density)
-                    });
-                if fc.r < 5.0 * c.r + 0.05 && !sharp {
+                // (Checked only for a fillet the radius test takes: it reads the wall points.)
+                let sharp = || {
+                    !prims[j].fillet
+                        && l1.intersect(&l2, 10f64.to_radians().sin()).is_some_and(|corner| {
+                            let off = corner_band(tol, &l1, &prims[i].support, &l2, &prims[k].support);
+                            walls_cut_off(corner, (&fc, t1, t2), off, walls, density)
+                        })
+                };
+                if fc.r < 5.0 * c.r + 0.05 && !sharp() {
                     prims[j].geom = Geom::Arc(fc, ccw);
                     ends[i] = Some(t1);
                     starts[j] = Some(t1);

@@ -71,8 +71,6 @@ pub struct ReflexFill {
     pub tight_depth: Vec<f32>,
     /// Distance (metres) from each cell's centre to the nearest reflex-fill cell.
     pub fill_distance: Vec<f32>,
-    /// Number of reflex-fill cells.
-    pub cells: usize,
 }
 
 impl Footprint {
@@ -453,8 +451,7 @@ fn reflex_fill(
         .map(|(&(d, c), &n)| d <= limit && n <= max_cells && concave(c))
         .collect();
     let fill: Vec<bool> = label.iter().map(|&l| l != u32::MAX && keep[l as usize]).collect();
-    let cells = fill.iter().filter(|&&f| f).count();
-    if cells == 0 {
+    if !fill.contains(&true) {
         return None;
     }
     let fill_distance = edt(&fill, nx, ny)
@@ -464,7 +461,6 @@ fn reflex_fill(
     Some(ReflexFill {
         tight_depth: depth_map(tight, nx, ny, cell),
         fill_distance,
-        cells,
     })
 }
 
@@ -603,27 +599,20 @@ mod tests {
     fn a_filled_reflex_corner_keeps_its_wall_points() {
         let mut r = Rng::new(7);
         let (c, rf) = (1.2, 0.08);
-        let l: [[f64; 2]; 6] = [
-            [0.0, 0.0],
-            [4.0, 0.0],
-            [4.0, c],
-            [c + rf, c],
-            [c, c + rf],
-            [0.0, 3.0],
+        // The L's straight walls, sampled every centimetre; the fillet replaces the corner.
+        let straight: [([f64; 2], [f64; 2]); 6] = [
+            ([0.0, 0.0], [4.0, 0.0]),
+            ([4.0, 0.0], [4.0, c]),
+            ([4.0, c], [c + rf, c]),
+            ([c, c + rf], [c, 3.0]),
+            ([c, 3.0], [0.0, 3.0]),
+            ([0.0, 3.0], [0.0, 0.0]),
         ];
         let mut walls = Vec::new();
-        for i in [0, 1, 2, 4] {
-            let (a, b) = (l[i], if i == 4 { [c, 3.0] } else { l[i + 1] });
+        for (a, b) in straight {
             let len = (b[0] - a[0]).hypot(b[1] - a[1]);
             for k in 0..(len / 0.01) as usize {
                 let t = k as f64 * 0.01 / len;
-                walls.push([a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])]);
-            }
-        }
-        for (a, b) in [([c, 3.0], [0.0, 3.0]), ([0.0, 3.0], [0.0, 0.0])] {
-            let len: f64 = (b[0] - a[0]) + (b[1] - a[1]);
-            for k in 0..(len.abs() / 0.01) as usize {
-                let t = k as f64 * 0.01 / len.abs();
                 walls.push([a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])]);
             }
         }
