@@ -215,6 +215,24 @@ fn a_short_piece_of_bracket_points_is_no_wall() {
     assert_seeds_meet_the_targets(WellKind::Tee, &[38, 67]);
 }
 
+/// Clutter in front of a wall's last 30 cm before a corner (60k wells at 5 mm range noise, the
+/// top of the range): on cross seed 13, 24 points of a bracket post 1 cm in front of the
+/// wall turned that stretch's line by 8°; it stood as a short wall of its own and its corner with
+/// the end wall cut the real corner by a 0.3 m chord, 4.2 cm off. Cross seed 43 (a cable clump
+/// 1-3.6 cm in front, 5.0 cm) and tee seed 32 (3.5 cm) were the same. A short piece lying on a
+/// longer wall's line or within 5 cm in front of it is a part of that wall.
+#[test]
+fn clutter_at_a_wall_s_end_is_no_wall_of_its_own() {
+    let cases = [
+        (WellKind::Cross, 13u64),
+        (WellKind::Cross, 43),
+        (WellKind::Tee, 32),
+    ];
+    let rows: Vec<Metrics> = cases.par_iter().map(|&(k, s)| run(k, s, 0.005)).collect();
+    let missed = missed_targets(&rows, &Targets::default());
+    assert!(missed.is_empty(), "{}", missed.join("\n"));
+}
+
 /// A 43 cm gap in a wall beside a wide shadow on the floor (cross seed 48): the outline follows
 /// the shadow's edge into the chamber, so the pieces without wall points across the gap add up
 /// to 1.1 m, and a run of such pieces longer than 0.8 m (with 11 stray points) was taken for a

@@ -774,6 +774,10 @@ fn extent_along(line: &Line, pts: &[[f64; 2]]) -> f64 {
     (hi - lo).max(0.0)
 }
 
+/// How far in front of a wall (into the chamber) a short piece's outline and wall points may lie
+/// and still be that wall with clutter in front of it ([`corners_pass`]).
+const CLUTTER_DEPTH: f64 = 0.05;
+
 /// Lines this close in direction (sin of 2°) and offset are one wall ([`own_share`]).
 const SAME_LINE_SIN: f64 = 0.035;
 
@@ -949,6 +953,41 @@ fn corners_pass(prims: Vec<Prim>, l: &[[f64; 2]], walls: &[[f64; 2]], tol: f64, 
         if let Some(i) = across {
             long[i] = true;
         }
+    }
+    // A long wall shorter than 2 LONG next to a longer long wall, with its outline and its wall
+    // points on that wall's line or in front of it by at most CLUTTER_DEPTH, is a part of that
+    // wall with clutter in front (a bracket post, a cable), not a wall of its own: the corner it
+    // would make cuts the wall's real corner (cross-s13 at 5 mm: 24 points of a bracket post 1 cm
+    // in front of a wall's last 0.28 m turned its line by 8°, and the corner with the end wall
+    // was cut by a 0.3 m chord, 4.2 cm off). A real wall turning by 10° over 0.3 m ends 5 cm in.
+    let inner_sign = if metrics::area(l) >= 0.0 { 1.0 } else { -1.0 };
+    let longs: Vec<usize> = (0..n).filter(|i| long[*i]).collect();
+    let m = longs.len();
+    let part_of_wall: Vec<usize> = (0..m)
+        .filter(|&k| {
+            let i = longs[k];
+            m > 3
+                && lens[i] < 2.0 * LONG
+                && [longs[(k + m - 1) % m], longs[(k + 1) % m]].iter().any(|&j| {
+                    let Geom::Line(lj) = prims[j].geom else {
+                        return false;
+                    };
+                    let band = (2.5 * line_sigma(&lj, &prims[j].support)).max(0.008);
+                    let depth = |q: &[f64; 2]| inner_sign * lj.side(*q);
+                    lens[j] > lens[i]
+                        && piece_points(l, prims[i].s, prims[i].len)
+                            .iter()
+                            .all(|q| (-tol..=CLUTTER_DEPTH).contains(&depth(q)))
+                        && prims[i]
+                            .support
+                            .iter()
+                            .all(|q| (-band..=CLUTTER_DEPTH).contains(&depth(q)))
+                })
+        })
+        .map(|k| longs[k])
+        .collect();
+    for i in part_of_wall {
+        long[i] = false;
     }
     if long.iter().filter(|x| **x).count() < 3 {
         return prims;
