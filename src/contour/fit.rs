@@ -137,14 +137,28 @@ pub(crate) fn fit_line_robust(pts: &[[f64; 2]], hint: [f64; 2], floor: f64) -> O
 /// `pts` from the result.
 fn trim_line(pts: &[[f64; 2]], mut line: Line, hint: [f64; 2], floor: f64) -> Option<(Line, f64)> {
     let mut keep: Vec<[f64; 2]> = Vec::with_capacity(pts.len());
+    let mut kept: Vec<bool> = vec![false; pts.len()];
+    let mut sides: Vec<f64> = Vec::with_capacity(pts.len());
     let mut res: Vec<f64> = Vec::with_capacity(pts.len());
-    for _ in 0..LINE_TRIM_ROUNDS {
+    for round in 0..LINE_TRIM_ROUNDS {
+        sides.clear();
+        sides.extend(pts.iter().map(|p| line.side(*p)));
         res.clear();
-        res.extend(pts.iter().map(|p| line.side(*p)));
+        res.extend_from_slice(&sides);
         let cut = (LINE_TRIM_CUT * 1.4826 * mad(&mut res)).max(floor);
+        // The same points as the round before give the same line again: every later round
+        // would repeat this one.
+        let mut same = round > 0;
         keep.clear();
-        keep.extend(pts.iter().filter(|p| line.side(**p).abs() <= cut));
-        if keep.len() < 2 {
+        for ((p, s), k) in pts.iter().zip(&sides).zip(kept.iter_mut()) {
+            let inside = s.abs() <= cut;
+            same &= inside == *k;
+            *k = inside;
+            if inside {
+                keep.push(*p);
+            }
+        }
+        if keep.len() < 2 || same {
             break;
         }
         line = fit_line(&keep, Some(hint))?.0;
@@ -253,16 +267,26 @@ pub(crate) fn fit_circle(pts: &[[f64; 2]]) -> Option<(Circle, Quality)> {
     let mut r = r2.sqrt();
     // Gauss–Newton on (cx, cy, r).
     for _ in 0..10 {
-        let mut jtj = nalgebra::Matrix3::<f64>::zeros();
-        let mut jte = nalgebra::Vector3::<f64>::zeros();
+        // The normal equations' sums, term by term (J = [-dx/d, -dy/d, -1]; JᵀJ is symmetric).
+        let (mut axx, mut axy, mut axr, mut ayy, mut ayr, mut arr) = (0.0f64, 0.0, 0.0, 0.0, 0.0, 0.0);
+        let (mut bx, mut by, mut br) = (0.0f64, 0.0, 0.0);
         for p in pts {
             let (dx, dy) = (p[0] - mx - c[0], p[1] - my - c[1]);
             let d = (dx * dx + dy * dy).sqrt().max(1e-12);
             let e = d - r;
-            let j = nalgebra::Vector3::new(-dx / d, -dy / d, -1.0);
-            jtj += j * j.transpose();
-            jte += j * e;
+            let (jx, jy) = (-dx / d, -dy / d);
+            axx += jx * jx;
+            axy += jx * jy;
+            axr += -jx;
+            ayy += jy * jy;
+            ayr += -jy;
+            arr += 1.0;
+            bx += jx * e;
+            by += jy * e;
+            br += -e;
         }
+        let jtj = nalgebra::Matrix3::new(axx, axy, axr, axy, ayy, ayr, axr, ayr, arr);
+        let jte = nalgebra::Vector3::new(bx, by, br);
         let Some(step) = jtj.lu().solve(&(-jte)) else {
             break;
         };
@@ -288,12 +312,27 @@ pub(crate) fn fit_circle(pts: &[[f64; 2]]) -> Option<(Circle, Quality)> {
 pub(crate) fn fit_circle_robust(pts: &[[f64; 2]], floor: f64) -> Option<Circle> {
     let (mut circle, _) = fit_circle(pts)?;
     let mut keep: Vec<[f64; 2]> = Vec::with_capacity(pts.len());
+    let mut kept: Vec<bool> = vec![true; pts.len()];
+    let mut resid: Vec<f64> = Vec::with_capacity(pts.len());
+    let mut res: Vec<f64> = Vec::with_capacity(pts.len());
     for _ in 0..2 {
-        let mut res: Vec<f64> = pts.iter().map(|p| circle.residual(*p)).collect();
+        resid.clear();
+        resid.extend(pts.iter().map(|p| circle.residual(*p)));
+        res.clear();
+        res.extend_from_slice(&resid);
         let cut = (3.0 * 1.4826 * mad(&mut res)).max(floor);
+        // The points of the last fit again (all of them at first) give the same circle.
+        let mut same = true;
         keep.clear();
-        keep.extend(pts.iter().filter(|p| circle.residual(**p).abs() <= cut));
-        if keep.len() < 3 {
+        for ((p, e), k) in pts.iter().zip(&resid).zip(kept.iter_mut()) {
+            let inside = e.abs() <= cut;
+            same &= inside == *k;
+            *k = inside;
+            if inside {
+                keep.push(*p);
+            }
+        }
+        if keep.len() < 3 || same {
             break;
         }
         circle = fit_circle(&keep)?.0;
