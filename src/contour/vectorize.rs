@@ -19,6 +19,7 @@ use super::metrics;
 use super::{ContourOptions, STAGE};
 use crate::error::{Error, Result};
 use crate::pipeline::types::Segment;
+use rayon::prelude::*;
 
 pub(crate) struct Vectorized {
     pub contour: Vec<[f64; 2]>,
@@ -276,10 +277,10 @@ fn refit(prims: &mut [Prim], l: &[[f64; 2]], walls: &[[f64; 2]], band: f64) {
             prims[best.1].support.push(*q);
         }
     }
-    for p in prims.iter_mut() {
+    prims.par_iter_mut().for_each(|p| {
         p.seen = p.support.len();
         refit_one(p, l);
-    }
+    });
 }
 
 const MIN_SUPPORT: usize = 10;
@@ -356,7 +357,11 @@ fn merge_consistent(prims: &mut Vec<Prim>, l: &[[f64; 2]], max_r: f64) {
     while changed && prims.len() > 3 {
         changed = false;
         let n = prims.len();
-        'pairs: for i in 0..n {
+        // The first pair (by its first piece, then by the notch between) that is one wall: the
+        // pairs are tested in parallel, and the first in that order is merged.
+        let prims_ro: &[Prim] = prims;
+        let found = (0..n).into_par_iter().find_map_first(|i| {
+            let prims = prims_ro;
             // The next piece, or the one after a notch of up to [`MAX_NOTCH_PIECES`] pieces (a
             // cable, a bracket or a cable rack against the wall), or after a longer notch that the
             // floor outline makes into the chamber ([`MAX_BLIND_NOTCH`]) without any wall point or
@@ -443,16 +448,19 @@ fn merge_consistent(prims: &mut Vec<Prim>, l: &[[f64; 2]], max_r: f64) {
                         continue;
                     }
                 }
-                // The notch's own wall points are not on this wall; its vertices are.
-                prims.rotate_left(i);
-                let last = prims.remove(1 + skip);
-                let add: usize = last.len + prims.drain(1..1 + skip).map(|p| p.len).sum::<usize>();
-                prims[0].len += add;
-                prims[0].support.extend(last.support);
-                refit_one(&mut prims[0], l);
-                changed = true;
-                break 'pairs;
+                return Some((i, skip));
             }
+            None
+        });
+        if let Some((i, skip)) = found {
+            // The notch's own wall points are not on this wall; its vertices are.
+            prims.rotate_left(i);
+            let last = prims.remove(1 + skip);
+            let add: usize = last.len + prims.drain(1..1 + skip).map(|p| p.len).sum::<usize>();
+            prims[0].len += add;
+            prims[0].support.extend(last.support);
+            refit_one(&mut prims[0], l);
+            changed = true;
         }
     }
 }
@@ -505,16 +513,16 @@ fn curved(line: &Line, pts: &[[f64; 2]], max_r: f64) -> bool {
 /// segmentation can cut a big rounded corner into chords, and a chord longer than a wall's minimum
 /// length would stand as a wall of its own between the two real ones.
 fn curved_to_arcs(prims: &mut [Prim], l: &[[f64; 2]], max_r: f64) {
-    for p in prims.iter_mut() {
-        let Geom::Line(line) = p.geom else { continue };
+    prims.par_iter_mut().for_each(|p| {
+        let Geom::Line(line) = p.geom else { return };
         if p.walls < 3 * MIN_SUPPORT || rough_len(p, l) < LONG {
-            continue;
+            return;
         }
         if let Some(c) = bent(&line, &p.support, max_r) {
             let sw = swept(c.c, &piece_points(l, p.s, p.len));
             p.geom = Geom::Arc(c, sw > 0.0);
         }
-    }
+    });
 }
 
 /// Robust standard deviation of the support's distances from a circle.
@@ -536,39 +544,36 @@ fn merge_arcs(prims: &mut Vec<Prim>, l: &[[f64; 2]], max_r: f64) {
     while changed && prims.len() > 3 {
         changed = false;
         let n = prims.len();
-        for i in 0..n {
+        // The first neighbours (in order) on one circle, tested in parallel.
+        let prims_ro: &[Prim] = prims;
+        let found = (0..n).into_par_iter().find_map_first(|i| {
+            let prims = prims_ro;
             let j = (i + 1) % n;
             let (a, b) = (&prims[i], &prims[j]);
             let arcs = matches!(a.geom, Geom::Arc(..)) as usize + matches!(b.geom, Geom::Arc(..)) as usize;
             if arcs == 0 || a.fillet || b.fillet || a.walls < MIN_SUPPORT || b.walls < MIN_SUPPORT {
-                continue;
+                return None;
             }
             let both: Vec<[f64; 2]> = a.support.iter().chain(b.support.iter()).copied().collect();
-            let Some(c) = fit_circle_robust(&both, NOISE_FLOOR) else {
-                continue;
-            };
+            let c = fit_circle_robust(&both, NOISE_FLOOR)?;
             if c.r < 0.05 || c.r > max_r {
-                continue;
+                return None;
             }
             // The circle fits both about as well as the better fitting piece fits itself: a wall
             // and a corner's arc also leave most points near some big circle, but a looser one.
             let (sa, sb) = (own_sigma(a), own_sigma(b));
             if circle_sigma(&c, &both) > 1.25 * sa.min(sb).max(NOISE_FLOOR) {
-                continue;
+                return None;
             }
             let band = (2.5 * sa.max(sb)).max(0.008);
             let on = |pts: &[[f64; 2]]| {
                 pts.iter().filter(|q| c.residual(**q).abs() <= band).count() as f64 / pts.len().max(1) as f64
             };
             if on(&a.support) < 0.7 || on(&b.support) < 0.7 {
-                continue;
+                return None;
             }
-            let Some((line, _)) = fit_line(&both, None) else {
-                continue;
-            };
-            if bent(&line, &both, max_r).is_none() {
-                continue;
-            }
+            let (line, _) = fit_line(&both, None)?;
+            bent(&line, &both, max_r)?;
             // The wall points must lie along the merged arc, not in two clumps at its ends: any
             // circle passes through two clumps, and across a gap in the wall (a bracket's points
             // at one end, the next wall's at the other) it bulged out as a half circle (1M
@@ -576,8 +581,11 @@ fn merge_arcs(prims: &mut Vec<Prim>, l: &[[f64; 2]], max_r: f64) {
             let piece = piece_points(l, a.s, a.len + b.len);
             let sw = swept(c.c, &piece);
             if arc_coverage(&c, piece[0], sw, &both) < MERGE_COVERAGE {
-                continue;
+                return None;
             }
+            Some((i, j, c, sw))
+        });
+        if let Some((i, j, c, sw)) = found {
             let other = prims.remove(j);
             let i = if j < i { i - 1 } else { i };
             let p = &mut prims[i];
@@ -587,7 +595,6 @@ fn merge_arcs(prims: &mut Vec<Prim>, l: &[[f64; 2]], max_r: f64) {
             p.support.extend(other.support);
             p.geom = Geom::Arc(c, sw > 0.0);
             changed = true;
-            break;
         }
     }
 }
