@@ -136,34 +136,15 @@ pub(crate) fn fit_line_robust(pts: &[[f64; 2]], hint: [f64; 2], floor: f64) -> O
 /// The trimming of [`fit_line_robust`] from `line`, with the median absolute residual of all
 /// `pts` from the result.
 fn trim_line(pts: &[[f64; 2]], mut line: Line, hint: [f64; 2], floor: f64) -> Option<(Line, f64)> {
-    let mut keep: Vec<[f64; 2]> = Vec::with_capacity(pts.len());
-    let mut kept: Vec<bool> = vec![false; pts.len()];
-    let mut sides: Vec<f64> = Vec::with_capacity(pts.len());
-    let mut res: Vec<f64> = Vec::with_capacity(pts.len());
+    let mut trim = Trim::new(pts.len(), false);
     for round in 0..LINE_TRIM_ROUNDS {
-        sides.clear();
-        sides.extend(pts.iter().map(|p| line.side(*p)));
-        res.clear();
-        res.extend_from_slice(&sides);
-        let cut = (LINE_TRIM_CUT * 1.4826 * mad(&mut res)).max(floor);
-        // The same points as the round before give the same line again: every later round
-        // would repeat this one.
-        let mut same = round > 0;
-        keep.clear();
-        for ((p, s), k) in pts.iter().zip(&sides).zip(kept.iter_mut()) {
-            let inside = s.abs() <= cut;
-            same &= inside == *k;
-            *k = inside;
-            if inside {
-                keep.push(*p);
-            }
-        }
-        if keep.len() < 2 || same {
+        let same = trim.round(pts, |p| line.side(p), LINE_TRIM_CUT, floor) && round > 0;
+        if trim.keep.len() < 2 || same {
             break;
         }
-        line = fit_line(&keep, Some(hint))?.0;
+        line = fit_line(&trim.keep, Some(hint))?.0;
     }
-    res.clear();
+    let mut res: Vec<f64> = Vec::with_capacity(pts.len());
     res.extend(pts.iter().map(|p| line.side(*p)));
     Some((line, mad(&mut res)))
 }
@@ -311,33 +292,61 @@ pub(crate) fn fit_circle(pts: &[[f64; 2]]) -> Option<(Circle, Quality)> {
 /// A circle fitted robustly (two trimming rounds like [`fit_line_robust`]).
 pub(crate) fn fit_circle_robust(pts: &[[f64; 2]], floor: f64) -> Option<Circle> {
     let (mut circle, _) = fit_circle(pts)?;
-    let mut keep: Vec<[f64; 2]> = Vec::with_capacity(pts.len());
-    let mut kept: Vec<bool> = vec![true; pts.len()];
-    let mut resid: Vec<f64> = Vec::with_capacity(pts.len());
-    let mut res: Vec<f64> = Vec::with_capacity(pts.len());
+    // (all points made the first fit)
+    let mut trim = Trim::new(pts.len(), true);
     for _ in 0..2 {
-        resid.clear();
-        resid.extend(pts.iter().map(|p| circle.residual(*p)));
-        res.clear();
-        res.extend_from_slice(&resid);
-        let cut = (3.0 * 1.4826 * mad(&mut res)).max(floor);
-        // The points of the last fit again (all of them at first) give the same circle.
-        let mut same = true;
-        keep.clear();
-        for ((p, e), k) in pts.iter().zip(&resid).zip(kept.iter_mut()) {
-            let inside = e.abs() <= cut;
-            same &= inside == *k;
-            *k = inside;
-            if inside {
-                keep.push(*p);
-            }
-        }
-        if keep.len() < 3 || same {
+        let same = trim.round(pts, |p| circle.residual(p), 3.0, floor);
+        if trim.keep.len() < 3 || same {
             break;
         }
-        circle = fit_circle(&keep)?.0;
+        circle = fit_circle(&trim.keep)?.0;
     }
     Some(circle)
+}
+
+/// The bookkeeping of the trimming rounds of [`trim_line`] and [`fit_circle_robust`].
+struct Trim {
+    /// Each point's residual from the current fit, and a copy that the median reorders.
+    resid: Vec<f64>,
+    scratch: Vec<f64>,
+    /// Which points the last round kept, and those points.
+    kept: Vec<bool>,
+    keep: Vec<[f64; 2]>,
+}
+
+impl Trim {
+    /// For `n` points, all taken as kept before the first round or none.
+    fn new(n: usize, all_kept: bool) -> Self {
+        Trim {
+            resid: Vec::with_capacity(n),
+            scratch: Vec::with_capacity(n),
+            kept: vec![all_kept; n],
+            keep: Vec::with_capacity(n),
+        }
+    }
+
+    /// Keeps the points within `k` robust sigmas (1.4826 × the median absolute residual, at
+    /// least `floor`) of the fit whose residuals `residual` gives. True when they are the points
+    /// the round before kept: the refit would give the same fit, and every later round would
+    /// repeat this one.
+    fn round(&mut self, pts: &[[f64; 2]], residual: impl Fn([f64; 2]) -> f64, k: f64, floor: f64) -> bool {
+        self.resid.clear();
+        self.resid.extend(pts.iter().map(|p| residual(*p)));
+        self.scratch.clear();
+        self.scratch.extend_from_slice(&self.resid);
+        let cut = (k * 1.4826 * mad(&mut self.scratch)).max(floor);
+        let mut same = true;
+        self.keep.clear();
+        for ((p, e), was) in pts.iter().zip(&self.resid).zip(self.kept.iter_mut()) {
+            let inside = e.abs() <= cut;
+            same &= inside == *was;
+            *was = inside;
+            if inside {
+                self.keep.push(*p);
+            }
+        }
+        same
+    }
 }
 
 const FILLET_SCAN_STEPS: usize = 64;
