@@ -143,17 +143,21 @@ fn mostly_hidden_floor_is_found() {
 /// wells of the 100-well sweep that a contour rule was written for.
 fn assert_seeds_meet_the_targets(kind: WellKind, seeds: &[u64]) {
     let noise = SampleOptions::default().noise;
-    let rows: Vec<Metrics> = seeds.par_iter().map(|&s| run(kind, s, noise)).collect();
-    let missed = missed_targets(&rows, &Targets::default());
-    assert!(missed.is_empty(), "{}", missed.join("\n"));
+    let cases: Vec<(WellKind, u64, f64)> = seeds.iter().map(|&s| (kind, s, noise)).collect();
+    assert_cases_meet_the_targets(&cases, 60_000);
 }
 
 /// Every issue-3 target on the given (kind, seed, noise) wells at 1M points: the wells of the 1M
 /// sweep that a contour rule was written for.
 fn assert_dense_cases_meet_the_targets(cases: &[(WellKind, u64, f64)]) {
+    assert_cases_meet_the_targets(cases, 1_000_000);
+}
+
+/// Every issue-3 target on the given (kind, seed, noise) wells at `points` points.
+fn assert_cases_meet_the_targets(cases: &[(WellKind, u64, f64)], points: usize) {
     let rows: Vec<Metrics> = cases
         .par_iter()
-        .map(|&(k, s, n)| run_at(k, s, n, 1_000_000))
+        .map(|&(k, s, n)| run_at(k, s, n, points))
         .collect();
     let missed = missed_targets(&rows, &Targets::default());
     assert!(missed.is_empty(), "{}", missed.join("\n"));
@@ -223,14 +227,14 @@ fn a_short_piece_of_bracket_points_is_no_wall() {
 /// longer wall's line or within 5 cm in front of it is a part of that wall.
 #[test]
 fn clutter_at_a_wall_s_end_is_no_wall_of_its_own() {
-    let cases = [
-        (WellKind::Cross, 13u64),
-        (WellKind::Cross, 43),
-        (WellKind::Tee, 32),
-    ];
-    let rows: Vec<Metrics> = cases.par_iter().map(|&(k, s)| run(k, s, 0.005)).collect();
-    let missed = missed_targets(&rows, &Targets::default());
-    assert!(missed.is_empty(), "{}", missed.join("\n"));
+    assert_cases_meet_the_targets(
+        &[
+            (WellKind::Cross, 13, 0.005),
+            (WellKind::Cross, 43, 0.005),
+            (WellKind::Tee, 32, 0.005),
+        ],
+        60_000,
+    );
 }
 
 /// A 43 cm gap in a wall beside a wide shadow on the floor (cross seed 48): the outline follows

@@ -249,7 +249,7 @@ pub(crate) fn fit_circle(pts: &[[f64; 2]]) -> Option<(Circle, Quality)> {
     // Gauss–Newton on (cx, cy, r).
     for _ in 0..10 {
         // The normal equations' sums, term by term (J = [-dx/d, -dy/d, -1]; JᵀJ is symmetric).
-        let (mut axx, mut axy, mut axr, mut ayy, mut ayr, mut arr) = (0.0f64, 0.0, 0.0, 0.0, 0.0, 0.0);
+        let (mut axx, mut axy, mut axr, mut ayy, mut ayr) = (0.0f64, 0.0, 0.0, 0.0, 0.0);
         let (mut bx, mut by, mut br) = (0.0f64, 0.0, 0.0);
         for p in pts {
             let (dx, dy) = (p[0] - mx - c[0], p[1] - my - c[1]);
@@ -258,15 +258,15 @@ pub(crate) fn fit_circle(pts: &[[f64; 2]]) -> Option<(Circle, Quality)> {
             let (jx, jy) = (-dx / d, -dy / d);
             axx += jx * jx;
             axy += jx * jy;
-            axr += -jx;
+            axr -= jx;
             ayy += jy * jy;
-            ayr += -jy;
-            arr += 1.0;
+            ayr -= jy;
             bx += jx * e;
             by += jy * e;
-            br += -e;
+            br -= e;
         }
-        let jtj = nalgebra::Matrix3::new(axx, axy, axr, axy, ayy, ayr, axr, ayr, arr);
+        // (the radius' diagonal term sums 1 per point: n)
+        let jtj = nalgebra::Matrix3::new(axx, axy, axr, axy, ayy, ayr, axr, ayr, n);
         let jte = nalgebra::Vector3::new(bx, by, br);
         let Some(step) = jtj.lu().solve(&(-jte)) else {
             break;

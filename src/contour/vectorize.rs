@@ -347,12 +347,26 @@ fn merge_collinear(prims: &mut Vec<Prim>, l: &[[f64; 2]], tol: f64) {
 /// out of the outline's segmentation as several lines that differ by a few degrees (one of them
 /// holding the start of a rounded corner, another a notch); the angle test of [`merge_collinear`]
 /// keeps them apart, and a corner between such fragments would be judged on a fragment's length.
+/// The noise band of a wall whose points scatter by `sigma` about its line: 2.5 σ, at least 8 mm.
+fn wall_band(sigma: f64) -> f64 {
+    (2.5 * sigma).max(0.008)
+}
+
+/// +1 when the outline `l` runs counter-clockwise (the chamber on the left of its direction, where
+/// [`Line::side`] is positive), else −1: the sign that makes a side distance "into the chamber".
+fn inner_sign(l: &[[f64; 2]]) -> f64 {
+    if metrics::area(l) >= 0.0 {
+        1.0
+    } else {
+        -1.0
+    }
+}
+
 fn merge_consistent(prims: &mut Vec<Prim>, l: &[[f64; 2]], max_r: f64) {
     let inliers = |line: &Line, pts: &[[f64; 2]], band: f64| {
         pts.iter().filter(|q| line.side(**q).abs() <= band).count() as f64 / pts.len().max(1) as f64
     };
-    // the chamber is on the left of the outline's direction when it runs counter-clockwise
-    let inner_sign = if metrics::area(l) >= 0.0 { 1.0 } else { -1.0 };
+    let inner_sign = inner_sign(l);
     let mut changed = true;
     while changed && prims.len() > 3 {
         changed = false;
@@ -412,7 +426,7 @@ fn merge_consistent(prims: &mut Vec<Prim>, l: &[[f64; 2]], max_r: f64) {
                 let Some(line) = fit_line_robust(&both, la.d, NOISE_FLOOR) else {
                     continue;
                 };
-                let band = (2.5 * line_sigma(&la, &a.support).max(line_sigma(&lb, &b.support))).max(0.008);
+                let band = wall_band(line_sigma(&la, &a.support).max(line_sigma(&lb, &b.support)));
                 // A thinly scanned part (a wall far from every station) whose few wall points are
                 // outnumbered by clutter in front of it (brackets, cables) holds fewer of them on
                 // the wall's line; it is the wall's continuation when none of them lies beyond it
@@ -565,7 +579,7 @@ fn merge_arcs(prims: &mut Vec<Prim>, l: &[[f64; 2]], max_r: f64) {
             if circle_sigma(&c, &both) > 1.25 * sa.min(sb).max(NOISE_FLOOR) {
                 return None;
             }
-            let band = (2.5 * sa.max(sb)).max(0.008);
+            let band = wall_band(sa.max(sb));
             let on = |pts: &[[f64; 2]]| {
                 pts.iter().filter(|q| c.residual(**q).abs() <= band).count() as f64 / pts.len().max(1) as f64
             };
@@ -804,7 +818,7 @@ fn own_share(prims: &[Prim], i: usize) -> f64 {
         .iter()
         .filter_map(|&j| match prims[j].geom {
             Geom::Line(line) if prims[j].walls >= MIN_SUPPORT => {
-                Some((line, (2.5 * line_sigma(&line, &prims[j].support)).max(0.008)))
+                Some((line, wall_band(line_sigma(&line, &prims[j].support))))
             }
             _ => None,
         })
@@ -967,7 +981,7 @@ fn corners_pass(prims: Vec<Prim>, l: &[[f64; 2]], walls: &[[f64; 2]], tol: f64, 
     // would make cuts the wall's real corner (cross-s13 at 5 mm: 24 points of a bracket post 1 cm
     // in front of a wall's last 0.28 m turned its line by 8°, and the corner with the end wall
     // was cut by a 0.3 m chord, 4.2 cm off). A real wall turning by 10° over 0.3 m ends 5 cm in.
-    let inner_sign = if metrics::area(l) >= 0.0 { 1.0 } else { -1.0 };
+    let inner_sign = inner_sign(l);
     let longs: Vec<usize> = (0..n).filter(|i| long[*i]).collect();
     let m = longs.len();
     let part_of_wall: Vec<usize> = (0..m)
@@ -979,7 +993,7 @@ fn corners_pass(prims: Vec<Prim>, l: &[[f64; 2]], walls: &[[f64; 2]], tol: f64, 
                     let Geom::Line(lj) = prims[j].geom else {
                         return false;
                     };
-                    let band = (2.5 * line_sigma(&lj, &prims[j].support)).max(0.008);
+                    let band = wall_band(line_sigma(&lj, &prims[j].support));
                     let depth = |q: &[f64; 2]| inner_sign * lj.side(*q);
                     lens[j] > lens[i]
                         && piece_points(l, prims[i].s, prims[i].len)
