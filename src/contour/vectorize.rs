@@ -1178,8 +1178,12 @@ fn corners_pass(prims: Vec<Prim>, l: &[[f64; 2]], walls: &[[f64; 2]], tol: f64, 
 /// points there, on a line (within `off`) and off the arc (beyond 2 `off`), are a sharp corner
 /// with something standing in the turn (a bracket rack, 60k straight-s98: 167 bracket points up
 /// to 20 cm into the turn drew a 0.31 m fillet in front of 566 wall points at the corner). Both
-/// walls must show it, each with wall points at a wall's density (≥ 15 % of `density` per metre)
-/// over its hidden stretch, and at least [`MIN_SHARP`].
+/// walls must show it, one with wall points at a wall's density (≥ 15 % of `density` per metre)
+/// over its hidden stretch, the other with at least [`MIN_SHARP`]: behind a real fillet neither
+/// has any. A bracket in the turn shadows the wall it stands on, which then shows little more
+/// than the corner itself, where the other wall ends (60k corner-s105: 7 points on its line, 6 of
+/// them within 1 cm of the corner, against 77 on the other wall; a 0.30 m fillet drawn in front
+/// of them, 12.5 cm off).
 fn sharp_point_seen(
     la: &Line,
     lb: &Line,
@@ -1200,9 +1204,10 @@ fn sharp_point_seen(
                 a >= lo && a <= hi && line.side(**q).abs() <= off && c.arc_dist(t1, t2, **q) > 2.0 * off
             })
             .count();
-        at_wall_density(n, density, hi - lo)
+        (n, at_wall_density(n, density, hi - lo))
     };
-    seen(la, t1) && seen(lb, t2)
+    let ((na, dense_a), (nb, dense_b)) = (seen(la, t1), seen(lb, t2));
+    (dense_a && nb >= MIN_SHARP) || (dense_b && na >= MIN_SHARP)
 }
 
 /// Whether a fillet `(c, t1, t2)` of the outline's own arc cuts wall points off the chamber: wall
@@ -1236,7 +1241,8 @@ fn at_wall_density(n: usize, density: f64, len: f64) -> bool {
     n >= MIN_SHARP && n as f64 >= 0.15 * density * len
 }
 
-/// Fewest wall points on each line behind a fillet that show its corner sharp.
+/// Fewest wall points on each line behind a fillet that show its corner sharp (the other line must
+/// also show them at a wall's density).
 const MIN_SHARP: usize = 5;
 
 /// How far (in units of the corner's `reach`) a fillet's first tangent point may lie beyond the
@@ -1813,5 +1819,44 @@ mod tests {
         let across = line_prim([-1.0, 1.0], [0.5, 1.15], 300);
         let prims = vec![prims[0].clone(), across, prims[2].clone()];
         assert!(own_share(&prims, 1) < 1.0);
+    }
+
+    /// A sharp corner at the origin between walls along y = 0 (`la`, arriving from −x) and x = 0
+    /// (`lb`), with a 0.30 m fillet drawn in front of it by clutter in the turn (60k corner-s105).
+    #[test]
+    fn one_wall_seen_to_the_corner_shows_it_sharp() {
+        let la = Line {
+            p: [-1.0, 0.0],
+            d: [1.0, 0.0],
+        };
+        let lb = Line {
+            p: [0.0, 0.0],
+            d: [0.0, -1.0],
+        };
+        let c = Circle {
+            c: [-0.3, -0.3],
+            r: 0.3,
+        };
+        let (t1, t2) = ([-0.3, 0.0], [0.0, -0.3]);
+        let off = 0.012;
+        let density = 400.0;
+        let seen =
+            |walls: &[[f64; 2]]| sharp_point_seen(&la, &lb, [0.0, 0.0], (&c, t1, t2), off, walls, density);
+        // lb seen all the way (4 mm spacing) from its tangent point to the corner
+        let lb_wall: Vec<[f64; 2]> = (1..=75).map(|k| [jitter(k), -0.004 * k as f64]).collect();
+        // la shadowed by a bracket but for its last centimetre at the corner
+        let la_end: Vec<[f64; 2]> = (0..6).map(|k| [-0.002 * (k + 1) as f64, jitter(k)]).collect();
+        // la seen at the same density all along
+        let la_wall: Vec<[f64; 2]> = (1..=75).map(|k| [-0.004 * k as f64, jitter(k)]).collect();
+        let join = |a: &[[f64; 2]], b: &[[f64; 2]]| a.iter().chain(b).copied().collect::<Vec<_>>();
+        assert!(seen(&join(&lb_wall, &la_end)));
+        assert!(seen(&join(&lb_wall, &la_wall)));
+        // behind a real fillet neither wall has points
+        assert!(!seen(&[]));
+        // lb alone: only its own 3 points within the band of la at the corner
+        assert!(!seen(&lb_wall));
+        // neither at a wall's density: two clumps at the corner
+        let lb_end: Vec<[f64; 2]> = (0..6).map(|k| [jitter(k), -0.002 * (k + 1) as f64]).collect();
+        assert!(!seen(&join(&lb_end, &la_end)));
     }
 }
