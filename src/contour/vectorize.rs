@@ -1283,6 +1283,60 @@ const SCAN_BETTER: f64 = 0.6;
 /// Consecutive lines turning by more than this (cos 150°) are a hairpin, not a corner.
 const HAIRPIN_COS: f64 = -0.866;
 
+/// Turns each wall line within [`SQUARE_DEG`] of the chamber's main directions (the wall-point
+/// weighted mean of the lines' directions modulo 90°) onto that direction, through the median
+/// offset of its wall points, when its wall points lie at least as close to the turned line (by
+/// their median absolute residual) as to their own. Clutter in front of a wall that is only partly
+/// seen tilts the wall's own line: on held-out 60k cross-s103 a bracket 2.5 cm in front of the
+/// unseen far half of a 1.7 m wall turned it by 1.9°, its far corner 5.5 cm off. A wall that
+/// really is a few degrees off square keeps its own line: its points spread about the turned one.
+fn square_up(prims: &mut [Prim]) {
+    let (mut c, mut s) = (0.0, 0.0);
+    for p in prims.iter() {
+        if let Geom::Line(line) = p.geom {
+            let a = 4.0 * line.d[1].atan2(line.d[0]);
+            c += p.walls as f64 * a.cos();
+            s += p.walls as f64 * a.sin();
+        }
+    }
+    if c.hypot(s) < MIN_SUPPORT as f64 {
+        return;
+    }
+    let main = s.atan2(c) / 4.0;
+    let quarter = std::f64::consts::FRAC_PI_2;
+    for p in prims.iter_mut() {
+        let Geom::Line(own) = p.geom else {
+            continue;
+        };
+        if p.walls < MIN_SUPPORT {
+            continue;
+        }
+        let a = own.d[1].atan2(own.d[0]);
+        let target = main + ((a - main) / quarter).round() * quarter;
+        if (a - target).abs() > SQUARE_DEG.to_radians() || a == target {
+            continue;
+        }
+        let d = [target.cos(), target.sin()];
+        let mut offs: Vec<f64> = p.support.iter().map(|q| cross(d, *q)).collect();
+        let k = offs.len() / 2;
+        let m = *offs.select_nth_unstable_by(k, |x, y| x.total_cmp(y)).1;
+        // The foot of the own line's anchor on the turned line, so that positions along it stay
+        // where they were.
+        let n = [-d[1], d[0]];
+        let shift = m - cross(d, own.p);
+        let turned = Line {
+            p: [own.p[0] + shift * n[0], own.p[1] + shift * n[1]],
+            d,
+        };
+        if line_sigma(&turned, &p.support) <= line_sigma(&own, &p.support) {
+            p.geom = Geom::Line(turned);
+        }
+    }
+}
+
+/// Largest turn (degrees) of a wall line onto the chamber's main directions in [`square_up`].
+const SQUARE_DEG: f64 = 3.0;
+
 fn build(
     prims: &mut [Prim],
     l: &[[f64; 2]],
@@ -1478,6 +1532,7 @@ pub(crate) fn vectorize(pts: &Prepared, outline: &[[f64; 2]], opts: &ContourOpti
         curved_to_arcs(&mut prims, &l, opts.max_arc_radius);
         merge_arcs(&mut prims, &l, opts.max_arc_radius);
         prims = corners_pass(prims, &l, &pts.walls, tol, opts.max_arc_radius);
+        square_up(&mut prims);
         let mut tries = 0;
         while prims.len() >= 2 && tries < 64 {
             tries += 1;
@@ -1858,5 +1913,51 @@ mod tests {
         // neither at a wall's density: two clumps at the corner
         let lb_end: Vec<[f64; 2]> = (0..6).map(|k| [jitter(k), -0.002 * (k + 1) as f64]).collect();
         assert!(!seen(&join(&lb_end, &la_end)));
+    }
+
+    /// Three walls of a square seen well, and the fourth (y = 1) seen on its first 0.7 m with a
+    /// bracket 2.5 cm in front of its unseen far end: its own line through both is turned by
+    /// 1.1°; squared, it is the wall's. A wall that really is 2° off keeps its line.
+    #[test]
+    fn square_walls_turn_a_tilted_line_back_and_keep_a_skew_one() {
+        let square = vec![
+            line_prim([0.0, 0.0], [2.0, 0.0], 3000),
+            line_prim([2.0, 0.0], [2.0, 1.0], 3000),
+            line_prim([0.0, 1.0], [0.0, 0.0], 3000),
+        ];
+        let mut prims = square.clone();
+        let mut far = line_prim([2.0, 1.0], [0.0, 1.0], 140);
+        far.support = (0..100)
+            .map(|k| [0.007 * k as f64, 1.0 + jitter(k)])
+            .chain((0..40).map(|k| [1.5 + 0.005 * k as f64, 0.975 + jitter(k)]))
+            .collect();
+        let (a, b) = ([1.6, 0.975], [0.35, 1.0]);
+        let d = sub(b, a);
+        let tilted = Line {
+            p: a,
+            d: [d[0] / norm(d), d[1] / norm(d)],
+        };
+        far.geom = Geom::Line(tilted);
+        far.walls = far.support.len();
+        prims.push(far);
+        let skew_d = [(-2.0f64).to_radians().cos(), (-2.0f64).to_radians().sin()];
+        let mut skew = line_prim([0.0, 3.0], [2.0 * skew_d[0], 3.0 + 2.0 * skew_d[1]], 300);
+        skew.walls = skew.support.len();
+        let skew_before = skew.geom;
+        square_up(&mut prims);
+        let Geom::Line(wall) = prims[3].geom else {
+            panic!("a line stays a line")
+        };
+        let turn = cross(wall.d, [-1.0, 0.0]).asin().to_degrees().abs();
+        assert!(turn < 0.05, "turned {turn}°");
+        assert!(dot(wall.d, [-1.0, 0.0]) > 0.0, "the wall keeps its way round");
+        for x in [0.0, 1.0, 2.0] {
+            let off = wall.side([x, 1.0]).abs();
+            assert!(off < 0.002, "{off} m off the wall at x = {x}");
+        }
+        let mut prims = square;
+        prims.push(skew);
+        square_up(&mut prims);
+        assert!(matches!((prims[3].geom, skew_before), (Geom::Line(p), Geom::Line(q)) if p == q));
     }
 }
