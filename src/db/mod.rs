@@ -240,10 +240,21 @@ impl Database {
         };
         // Read-only checks first: nothing is written to a file we refuse.
         db.check_identity()?;
-        let mode: String = db
-            .conn
-            .query_row("PRAGMA journal_mode=WAL", [], |r| r.get(0))
-            .map_err(db.sql())?;
+        // Switching a database into WAL takes an exclusive lock without SQLite's busy handler, so
+        // a second process opening a new database at the same moment gets "database is locked" at
+        // once (tests/db_cli.rs, two imports into a new file at once: 15 of 70 runs failed). Wait
+        // for it as for a writer.
+        let started = std::time::Instant::now();
+        let mode: String = loop {
+            match db.conn.query_row("PRAGMA journal_mode=WAL", [], |r| r.get(0)) {
+                Err(rusqlite::Error::SqliteFailure(f, _))
+                    if f.code == rusqlite::ErrorCode::DatabaseBusy && started.elapsed() < BUSY_TIMEOUT =>
+                {
+                    std::thread::sleep(Duration::from_millis(10));
+                }
+                r => break r.map_err(db.sql())?,
+            }
+        };
         if !mode.eq_ignore_ascii_case("wal") {
             return Err(db.err(format!("cannot switch to WAL journal mode (got {mode})")));
         }
