@@ -1908,7 +1908,7 @@ mod tests {
         assert!(seen(&join(&lb_wall, &la_wall)));
         // behind a real fillet neither wall has points
         assert!(!seen(&[]));
-        // lb alone: only its own 3 points within the band of la at the corner
+        // lb alone: only its own point at the corner within the band of la
         assert!(!seen(&lb_wall));
         // neither at a wall's density: two clumps at the corner
         let lb_end: Vec<[f64; 2]> = (0..6).map(|k| [jitter(k), -0.002 * (k + 1) as f64]).collect();
