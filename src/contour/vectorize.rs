@@ -342,11 +342,6 @@ fn merge_collinear(prims: &mut Vec<Prim>, l: &[[f64; 2]], tol: f64) {
     }
 }
 
-/// Merges neighbouring lines whose wall points are one straight wall: a robust line through the
-/// wall points of both holds most of each piece's points within their noise band. A wall can come
-/// out of the outline's segmentation as several lines that differ by a few degrees (one of them
-/// holding the start of a rounded corner, another a notch); the angle test of [`merge_collinear`]
-/// keeps them apart, and a corner between such fragments would be judged on a fragment's length.
 /// The noise band of a wall whose points scatter by `sigma` about its line: 2.5 σ, at least 8 mm.
 fn wall_band(sigma: f64) -> f64 {
     (2.5 * sigma).max(0.008)
@@ -362,6 +357,11 @@ fn inner_sign(l: &[[f64; 2]]) -> f64 {
     }
 }
 
+/// Merges neighbouring lines whose wall points are one straight wall: a robust line through the
+/// wall points of both holds most of each piece's points within their noise band. A wall can come
+/// out of the outline's segmentation as several lines that differ by a few degrees (one of them
+/// holding the start of a rounded corner, another a notch); the angle test of [`merge_collinear`]
+/// keeps them apart, and a corner between such fragments would be judged on a fragment's length.
 fn merge_consistent(prims: &mut Vec<Prim>, l: &[[f64; 2]], max_r: f64) {
     let inliers = |line: &Line, pts: &[[f64; 2]], band: f64| {
         pts.iter().filter(|q| line.side(**q).abs() <= band).count() as f64 / pts.len().max(1) as f64
@@ -1286,7 +1286,7 @@ const HAIRPIN_COS: f64 = -0.866;
 /// Turns each wall line within [`SQUARE_DEG`] of the chamber's main directions (the wall-point
 /// weighted mean of the lines' directions modulo 90°) onto that direction, through the median
 /// offset of its wall points, when its wall points lie at least as close to the turned line (by
-/// their median absolute residual) as to their own. Clutter in front of a wall that is only partly
+/// their robust σ, [`line_sigma`]) as to their own. Clutter in front of a wall that is only partly
 /// seen tilts the wall's own line: on held-out 60k cross-s103 a bracket 2.5 cm in front of the
 /// unseen far half of a 1.7 m wall turned it by 1.9°, its far corner 5.5 cm off. A wall that
 /// really is a few degrees off square keeps its own line: its points spread about the turned one.
@@ -1318,8 +1318,7 @@ fn square_up(prims: &mut [Prim]) {
         }
         let d = [target.cos(), target.sin()];
         let mut offs: Vec<f64> = p.support.iter().map(|q| cross(d, *q)).collect();
-        let k = offs.len() / 2;
-        let m = *offs.select_nth_unstable_by(k, |x, y| x.total_cmp(y)).1;
+        let m = super::grid::quantile(&mut offs, 0.5);
         // The foot of the own line's anchor on the turned line, so that positions along it stay
         // where they were.
         let n = [-d[1], d[0]];
