@@ -357,15 +357,17 @@ fn inner_sign(l: &[[f64; 2]]) -> f64 {
     }
 }
 
+/// Share of `pts` within `band` of `line`.
+fn share_within(line: &Line, pts: &[[f64; 2]], band: f64) -> f64 {
+    pts.iter().filter(|q| line.side(**q).abs() <= band).count() as f64 / pts.len().max(1) as f64
+}
+
 /// Merges neighbouring lines whose wall points are one straight wall: a robust line through the
 /// wall points of both holds most of each piece's points within their noise band. A wall can come
 /// out of the outline's segmentation as several lines that differ by a few degrees (one of them
 /// holding the start of a rounded corner, another a notch); the angle test of [`merge_collinear`]
 /// keeps them apart, and a corner between such fragments would be judged on a fragment's length.
 fn merge_consistent(prims: &mut Vec<Prim>, l: &[[f64; 2]], max_r: f64) {
-    let inliers = |line: &Line, pts: &[[f64; 2]], band: f64| {
-        pts.iter().filter(|q| line.side(**q).abs() <= band).count() as f64 / pts.len().max(1) as f64
-    };
     let inner_sign = inner_sign(l);
     let mut changed = true;
     while changed && prims.len() > 3 {
@@ -433,7 +435,7 @@ fn merge_consistent(prims: &mut Vec<Prim>, l: &[[f64; 2]], max_r: f64) {
                 // (straight-s66: 13 points on 1.2 m, 5 of them on the line, the piece's own line
                 // turned by 2.6° and its corner 3.9 cm off).
                 let fits = |p: &Prim, other: &Prim| {
-                    let share = inliers(&line, &p.support, band);
+                    let share = share_within(&line, &p.support, band);
                     share >= 0.7
                         || (share >= THIN_ON_LINE
                             && density(p) < THIN_STRETCH * density(other)
@@ -458,7 +460,7 @@ fn merge_consistent(prims: &mut Vec<Prim>, l: &[[f64; 2]], max_r: f64) {
                         .collect();
                     // ... and thinly: a stretch scanned like the wall would have been a part of it
                     let thin = (between.len() as f64) < THIN_STRETCH * density(a).max(density(b)) * notch;
-                    if !inside || !(blind || (thin && inliers(&line, &between, band) >= 0.7)) {
+                    if !inside || !(blind || (thin && share_within(&line, &between, band) >= 0.7)) {
                         continue;
                     }
                 }
@@ -922,6 +924,7 @@ fn corners_pass(prims: Vec<Prim>, l: &[[f64; 2]], walls: &[[f64; 2]], tol: f64, 
     }
     merge_collinear(&mut kept, l, tol);
     merge_consistent(&mut kept, l, max_r);
+    join_step_fragments(&mut kept, l, max_r);
     let prims = kept;
     let n = prims.len();
     let lens: Vec<f64> = prims.iter().map(|p| rough_len(p, l)).collect();
@@ -935,15 +938,7 @@ fn corners_pass(prims: Vec<Prim>, l: &[[f64; 2]], walls: &[[f64; 2]], tol: f64, 
     // 12 points within 1.5 cm made a 0.32 m "wall" at a far corner, which then stood 14 cm out).
     // Below 40 cm it needs twice the support: 10 points of a bracket and outliers in front of a
     // wall made a 0.25 m piece 20° off it, and the corner was cut by a chord (tee-s38, 23.5 cm).
-    let mut long: Vec<bool> = (0..n)
-        .map(|i| {
-            lens[i] >= LONG
-                && matches!(prims[i].geom, Geom::Line(la) if extent_along(&la, &prims[i].support) >= 0.5 * lens[i])
-                && prims[i].walls >= if lens[i] < 2.0 * LONG { 2 * MIN_SUPPORT } else { MIN_SUPPORT }
-                && occupancy(&prims[i], l) >= 0.5
-                && own_share(&prims, i) >= 0.5
-        })
-        .collect();
+    let mut long = long_walls(&prims, l, &lens);
     // Two parallel long walls in a row make no corner: something joins them, the end wall of an
     // arm or the wall of a step. When it is seen only in patches (a shadow over half of it), the
     // longest line piece across between them is that wall (cross-s42: a step's wall with wall
@@ -952,26 +947,10 @@ fn corners_pass(prims: Vec<Prim>, l: &[[f64; 2]], walls: &[[f64; 2]], tol: f64, 
     let longs: Vec<usize> = (0..n).filter(|i| long[*i]).collect();
     for (k, &a) in longs.iter().enumerate() {
         let b = longs[(k + 1) % longs.len()];
-        let (Geom::Line(la), Geom::Line(lb)) = (prims[a].geom, prims[b].geom) else {
-            continue;
-        };
-        // (or a step between two walls in line, as long as a wall: else a notch in one wall)
-        if a == b
-            || la.intersect(&lb, 10f64.to_radians().sin()).is_some()
-            || (dot(la.d, lb.d) > 0.0 && la.side(lb.p).abs() < LONG)
-        {
+        if !parallel_walls(&prims, a, b) {
             continue;
         }
-        let across = (1..(b + n - a) % n)
-            .map(|k| (a + k) % n)
-            .filter(|i| {
-                lens[*i] >= LONG
-                    && prims[*i].walls >= MIN_SUPPORT
-                    && own_share(&prims, *i) >= 0.5
-                    && matches!(prims[*i].geom, Geom::Line(lc) if cross(la.d, lc.d).abs() >= 45f64.to_radians().sin())
-            })
-            .max_by(|x, y| lens[*x].total_cmp(&lens[*y]));
-        if let Some(i) = across {
+        if let Some(i) = longest_across(&prims, &lens, a, b) {
             long[i] = true;
         }
     }
@@ -1170,6 +1149,160 @@ fn corners_pass(prims: Vec<Prim>, l: &[[f64; 2]], walls: &[[f64; 2]], tol: f64, 
         }
     }
     out
+}
+
+/// The long walls among `prims` (`lens` their lengths along the outline): lines at least
+/// [`LONG`] with wall points along at least half of them (see [`corners_pass`]).
+fn long_walls(prims: &[Prim], l: &[[f64; 2]], lens: &[f64]) -> Vec<bool> {
+    (0..prims.len())
+        .map(|i| {
+            lens[i] >= LONG
+                && matches!(prims[i].geom, Geom::Line(la) if extent_along(&la, &prims[i].support) >= 0.5 * lens[i])
+                && prims[i].walls >= if lens[i] < 2.0 * LONG { 2 * MIN_SUPPORT } else { MIN_SUPPORT }
+                && occupancy(&prims[i], l) >= 0.5
+                && own_share(prims, i) >= 0.5
+        })
+        .collect()
+}
+
+/// Whether long walls `a` and `b`, next to each other among the long walls, are parallel and
+/// apart: they make no corner, something joins them (the end wall of an arm, a step), or they are
+/// one wall's two parts in line with a step between them as long as a wall (else a notch).
+fn parallel_walls(prims: &[Prim], a: usize, b: usize) -> bool {
+    let (Geom::Line(la), Geom::Line(lb)) = (prims[a].geom, prims[b].geom) else {
+        return false;
+    };
+    !(a == b
+        || la.intersect(&lb, 10f64.to_radians().sin()).is_some()
+        || (dot(la.d, lb.d) > 0.0 && la.side(lb.p).abs() < LONG))
+}
+
+/// Lines at least this steep (sin of the angle) to a wall run across it ([`longest_across`]).
+const ACROSS_SIN: f64 = std::f64::consts::FRAC_1_SQRT_2;
+
+/// The longest line piece between `a` and `b` (exclusive) that could be the wall joining them: at
+/// least [`LONG`], with wall points of its own, at least 45° to `a`.
+fn longest_across(prims: &[Prim], lens: &[f64], a: usize, b: usize) -> Option<usize> {
+    let n = prims.len();
+    let Geom::Line(la) = prims[a].geom else {
+        return None;
+    };
+    (1..(b + n - a) % n)
+        .map(|k| (a + k) % n)
+        .filter(|i| {
+            lens[*i] >= LONG
+                && prims[*i].walls >= MIN_SUPPORT
+                && own_share(prims, *i) >= 0.5
+                && matches!(prims[*i].geom, Geom::Line(lc) if cross(la.d, lc.d).abs() >= ACROSS_SIN)
+        })
+        .max_by(|x, y| lens[*x].total_cmp(&lens[*y]))
+}
+
+/// Joins the wall between two parallel long walls from its fragments, when no single piece
+/// between them is long enough to be it. A short wall (a tee's 0.65 m step between its arms)
+/// seen at grazing incidence has a jagged outline, which the segmentation cuts into pieces of
+/// 2–17 cm, a few degrees apart; [`merge_consistent`] joins a fragment to a wall but not two
+/// fragments (chords of a big rounded corner are as straight), so the step was no wall, its two
+/// corners were left to the outline's pieces, and a 0.15 m arc bulged across the sharp one (60k
+/// tee-s62 at 5 mm noise, 8.7 cm). Between two parallel walls a wall must be there: from the
+/// across piece with the most wall points, neighbours are taken in while a robust line through
+/// all their wall points holds at least 70 % of each within the wall band, and the result is one
+/// line piece when its wall points spread over at least [`LONG`] and it is not curved.
+fn join_step_fragments(prims: &mut Vec<Prim>, l: &[[f64; 2]], max_r: f64) {
+    let mut tries = 0;
+    'again: while prims.len() > 4 && tries < 8 {
+        tries += 1;
+        let n = prims.len();
+        let lens: Vec<f64> = prims.iter().map(|p| rough_len(p, l)).collect();
+        let long = long_walls(prims, l, &lens);
+        let longs: Vec<usize> = (0..n).filter(|i| long[*i]).collect();
+        if longs.len() < 2 {
+            return;
+        }
+        for (k, &a) in longs.iter().enumerate() {
+            let b = longs[(k + 1) % longs.len()];
+            if !parallel_walls(prims, a, b) || longest_across(prims, &lens, a, b).is_some() {
+                continue;
+            }
+            let Geom::Line(la) = prims[a].geom else {
+                continue;
+            };
+            // Positions between a and b (1 ..= m), as offsets from a.
+            let m = (b + n - a) % n - 1;
+            let at = |k: usize| (a + k) % n;
+            let Some(seed) = (1..=m)
+                .filter(|&k| {
+                    let p = &prims[at(k)];
+                    p.walls >= MIN_SUPPORT
+                        && matches!(p.geom, Geom::Line(lc) if cross(la.d, lc.d).abs() >= ACROSS_SIN)
+                })
+                .max_by_key(|&k| (prims[at(k)].walls, std::cmp::Reverse(k)))
+            else {
+                continue;
+            };
+            let Geom::Line(ls) = prims[at(seed)].geom else {
+                continue;
+            };
+            let band = wall_band(line_sigma(&ls, &prims[at(seed)].support));
+            let (mut lo, mut hi) = (seed, seed);
+            let mut line = ls;
+            loop {
+                let mut grown = false;
+                for k in [lo.wrapping_sub(1), hi + 1] {
+                    if k == 0 || k > m {
+                        continue;
+                    }
+                    let p = &prims[at(k)];
+                    if p.walls < MIN_SUPPORT {
+                        continue;
+                    }
+                    let pts: Vec<[f64; 2]> = (lo.min(k)..=hi.max(k))
+                        .flat_map(|j| prims[at(j)].support.iter().copied())
+                        .collect();
+                    let Some(fit) = fit_line_robust(&pts, line.d, NOISE_FLOOR) else {
+                        continue;
+                    };
+                    if (lo.min(k)..=hi.max(k)).all(|j| share_within(&fit, &prims[at(j)].support, band) >= 0.7)
+                    {
+                        line = fit;
+                        lo = lo.min(k);
+                        hi = hi.max(k);
+                        grown = true;
+                    }
+                }
+                if !grown {
+                    break;
+                }
+            }
+            if lo == hi {
+                continue;
+            }
+            let pts: Vec<[f64; 2]> = (lo..=hi)
+                .flat_map(|j| prims[at(j)].support.iter().copied())
+                .collect();
+            if extent_along(&line, &pts) < LONG
+                || cross(la.d, line.d).abs() < ACROSS_SIN
+                || curved(&line, &pts, max_r)
+            {
+                continue;
+            }
+            // One piece from lo to hi: rotate so that the run does not wrap.
+            prims.rotate_left(at(lo));
+            let run = hi - lo + 1;
+            let len: usize = prims[..run].iter().map(|p| p.len).sum();
+            let seen: usize = prims[..run].iter().map(|p| p.seen).sum();
+            prims.drain(1..run);
+            let p = &mut prims[0];
+            p.len = len;
+            p.seen = seen;
+            p.support = pts;
+            p.geom = Geom::Line(line);
+            p.fillet = false;
+            refit_one(p, l);
+            continue 'again;
+        }
+        return;
+    }
 }
 
 /// Whether the scan saw both walls run on to their sharp intersection `corner` behind a fillet
@@ -1958,5 +2091,141 @@ mod tests {
         prims.push(skew);
         square_up(&mut prims);
         assert!(matches!((prims[3].geom, skew_before), (Geom::Line(p), Geom::Line(q)) if p == q));
+    }
+
+    /// A tee's step: walls A (y = 0, x −1 → 0) and C (y = 0.6, x 0 → 1) are parallel, the 0.6 m
+    /// step B between them (x = 0) has a jagged outline that the segmentation cut into four pieces
+    /// of 12–18 cm, each tilted 3° its own way (60k tee-s62 at 5 mm noise). They are one wall, and
+    /// chords of a rounded end between two parallel walls are not.
+    #[test]
+    fn a_step_in_fragments_between_parallel_walls_is_one_wall() {
+        let along = |a: [f64; 2], b: [f64; 2], step: f64| -> Vec<[f64; 2]> {
+            let n = (metrics::dist(a, b) / step).round() as usize;
+            (0..n)
+                .map(|k| {
+                    let t = k as f64 / n as f64;
+                    [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])]
+                })
+                .collect()
+        };
+        let corners = [
+            [-1.0, 0.0],
+            [0.0, 0.0],
+            [0.0, 0.6],
+            [1.0, 0.6],
+            [1.0, 2.0],
+            [-1.0, 2.0],
+        ];
+        let mut l = Vec::new();
+        let mut starts = Vec::new();
+        for k in 0..corners.len() {
+            starts.push(l.len());
+            l.extend(along(corners[k], corners[(k + 1) % corners.len()], 0.02));
+        }
+        starts.push(l.len());
+        // B's outline zigzags by a centimetre into the chamber
+        for (k, q) in l.iter_mut().enumerate().take(starts[2]).skip(starts[1] + 1) {
+            q[0] -= if k % 2 == 0 { 0.01 } else { 0.0 };
+        }
+        let piece = |s: usize, len: usize, tilt_deg: f64| -> Prim {
+            let (a, b) = (l[s], l[(s + len) % l.len()]);
+            let d = sub(b, a);
+            let n = (norm(d) / 0.004).round() as usize;
+            let (u, v) = (
+                [d[0] / norm(d), d[1] / norm(d)],
+                [-d[1] / norm(d), d[0] / norm(d)],
+            );
+            // wall points on the straight wall (B's on x = 0, not on its zigzag)
+            let support: Vec<[f64; 2]> = (0..n)
+                .map(|k| {
+                    let t = (k as f64 + 0.5) / n as f64;
+                    let on = [a[0] + t * d[0], a[1] + t * d[1]];
+                    let on = if (1..2).contains(&starts.iter().filter(|&&x| x <= s).count().saturating_sub(1))
+                    {
+                        [0.0, on[1]]
+                    } else {
+                        on
+                    };
+                    [on[0] + jitter(k) * v[0], on[1] + jitter(k) * v[1]]
+                })
+                .collect();
+            let t = tilt_deg.to_radians();
+            let dir = [u[0] * t.cos() - u[1] * t.sin(), u[0] * t.sin() + u[1] * t.cos()];
+            Prim {
+                s,
+                len,
+                geom: Geom::Line(Line {
+                    p: support[n / 2],
+                    d: dir,
+                }),
+                walls: support.len(),
+                seen: support.len(),
+                support,
+                fillet: false,
+            }
+        };
+        let b0 = starts[1];
+        let mut prims = vec![piece(0, starts[1], 0.0)];
+        for (s, len, tilt) in [
+            (b0, 6, 3.0),
+            (b0 + 6, 8, -3.0),
+            (b0 + 14, 7, 3.0),
+            (b0 + 21, 9, -3.0),
+        ] {
+            prims.push(piece(s, len, tilt));
+        }
+        for k in 2..corners.len() {
+            prims.push(piece(starts[k], starts[k + 1] - starts[k], 0.0));
+        }
+        let lens: Vec<f64> = prims.iter().map(|p| rough_len(p, &l)).collect();
+        assert!(lens[1..5].iter().all(|x| *x < LONG), "{lens:?}");
+        assert!(parallel_walls(&prims, 0, 5));
+        let mut joined = prims.clone();
+        join_step_fragments(&mut joined, &l, 1.0);
+        assert_eq!(joined.len(), prims.len() - 3);
+        let step: Vec<&Prim> = joined.iter().filter(|p| p.s == b0).collect();
+        assert_eq!(step.len(), 1);
+        let Geom::Line(line) = step[0].geom else {
+            panic!("the step is a line")
+        };
+        assert_eq!(step[0].len, 30);
+        assert!(
+            cross(line.d, [0.0, 1.0]).abs() < 0.2f64.to_radians().sin(),
+            "{:?}",
+            line.d
+        );
+        assert!(line.side([0.0, 0.3]).abs() < 0.002);
+        // four chords of a 0.3 m half circle in B's place (a rounded turn, not a straight wall)
+        // stay as they are
+        let c = [0.0, 0.3];
+        let arc_pts = |from: f64, to: f64| -> Vec<[f64; 2]> {
+            (0..40)
+                .map(|k| {
+                    let t = (from + (to - from) * k as f64 / 39.0).to_radians();
+                    [
+                        c[0] + (0.3 + jitter(k)) * t.cos(),
+                        c[1] + (0.3 + jitter(k)) * t.sin(),
+                    ]
+                })
+                .collect()
+        };
+        let mut rounded = prims.clone();
+        for (k, (from, to)) in [(-90.0, -45.0), (-45.0, 0.0), (0.0, 45.0), (45.0, 90.0)]
+            .iter()
+            .enumerate()
+        {
+            let p = &mut rounded[1 + k];
+            p.support = arc_pts(*from, *to);
+            p.walls = p.support.len();
+            let (a, b) = (p.support[0], p.support[39]);
+            let d = sub(b, a);
+            p.geom = Geom::Line(Line {
+                p: a,
+                d: [d[0] / norm(d), d[1] / norm(d)],
+            });
+        }
+        let before = rounded.len();
+        join_step_fragments(&mut rounded, &l, 1.0);
+        assert_eq!(rounded.len(), before);
     }
 }
