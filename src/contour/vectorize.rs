@@ -1466,8 +1466,11 @@ fn square_up(prims: &mut [Prim]) {
     }
 }
 
-/// Largest turn (degrees) of a wall line onto the chamber's main directions in [`square_up`].
-const SQUARE_DEG: f64 = 3.0;
+/// Largest turn (degrees) of a wall line onto the chamber's main directions in [`square_up`]. It
+/// was 3: at 5 mm noise, 60k cross-s12's thinly scanned wall (31 points on 0.8 m) is turned 3.5°
+/// by clutter, 4.0 cm off at its corner (2.25 cm squared). 4 changed nothing else of 1048 wells;
+/// 5 moved one more well, by less than a millimetre.
+const SQUARE_DEG: f64 = 4.0;
 
 fn build(
     prims: &mut [Prim],
