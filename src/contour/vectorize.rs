@@ -505,8 +505,11 @@ const THIN_ON_LINE: f64 = 0.3;
 /// How much closer than on the line the points must lie on the circle ([`bent`]). It was 2: with
 /// 5 mm range noise (1M-point cross-s11 and tee-s5) the chord of a 0.3 m reflex fillet has a
 /// robust σ of 6.7–8.7 mm against the circle's ~4 mm, so it stood as a wall and its two corners
-/// got 2 cm fillets (3.0 and 3.4 cm off). 1.7 and 1.5 gave the same sweeps.
-const BENT_RATIO: f64 = 1.7;
+/// got 2 cm fillets (3.0 and 3.4 cm off). It was 1.7 until session 31: at 5 mm noise on 60k
+/// points a 0.25 m chord of a fillet seen in elongated scan-line clumps has about 1.6 times the
+/// σ about its line that it has about its circle, and the fillet came out as a chord with two
+/// sharp corners (cross-s70, 3.7 cm; cross-s6 2.8 cm). 1.5 changed 17 of 1048 wells, none worse.
+const BENT_RATIO: f64 = 1.5;
 /// The circle that `pts` lie on far closer than on `line` (a chord of a rounded corner), if any.
 fn bent(line: &Line, pts: &[[f64; 2]], max_r: f64) -> Option<Circle> {
     let c = fit_circle_robust(pts, NOISE_FLOOR)?;
