@@ -927,10 +927,9 @@ fn corners_pass(prims: Vec<Prim>, l: &[[f64; 2]], walls: &[[f64; 2]], tol: f64, 
     }
     merge_collinear(&mut kept, l, tol);
     merge_consistent(&mut kept, l, max_r);
-    join_step_fragments(&mut kept, l, max_r);
+    let (lens, mut long) = join_step_fragments(&mut kept, l, max_r);
     let prims = kept;
     let n = prims.len();
-    let lens: Vec<f64> = prims.iter().map(|p| rough_len(p, l)).collect();
     let typical = typical_density(&prims, l);
     // Long walls are lines with wall points along at least half of them; arcs and other pieces
     // between two of them that meet at an angle are the corner's shape (a fillet or nothing). A
@@ -941,7 +940,6 @@ fn corners_pass(prims: Vec<Prim>, l: &[[f64; 2]], walls: &[[f64; 2]], tol: f64, 
     // 12 points within 1.5 cm made a 0.32 m "wall" at a far corner, which then stood 14 cm out).
     // Below 40 cm it needs twice the support: 10 points of a bracket and outliers in front of a
     // wall made a 0.25 m piece 20° off it, and the corner was cut by a chord (tee-s38, 23.5 cm).
-    let mut long = long_walls(&prims, l, &lens);
     // Two parallel long walls in a row make no corner: something joins them, the end wall of an
     // arm or the wall of a step. When it is seen only in patches (a shadow over half of it), the
     // longest line piece across between them is that wall (cross-s42: a step's wall with wall
@@ -1210,102 +1208,104 @@ fn longest_across(prims: &[Prim], lens: &[f64], a: usize, b: usize) -> Option<us
 /// tee-s62 at 5 mm noise, 8.7 cm). Between two parallel walls a wall must be there: from the
 /// across piece with the most wall points, neighbours are taken in while a robust line through
 /// all their wall points holds at least 70 % of each within the wall band, and the result is one
-/// line piece when its wall points spread over at least [`LONG`] and it is not curved.
-fn join_step_fragments(prims: &mut Vec<Prim>, l: &[[f64; 2]], max_r: f64) {
+/// line piece when its wall points spread over at least [`LONG`] and it is not curved. Returns
+/// the pieces' lengths along the outline and their long-wall flags ([`long_walls`]) afterwards,
+/// which [`corners_pass`] goes on with.
+fn join_step_fragments(prims: &mut Vec<Prim>, l: &[[f64; 2]], max_r: f64) -> (Vec<f64>, Vec<bool>) {
     let mut tries = 0;
-    'again: while prims.len() > 4 && tries < 8 {
-        tries += 1;
-        let n = prims.len();
+    loop {
         let lens: Vec<f64> = prims.iter().map(|p| rough_len(p, l)).collect();
         let long = long_walls(prims, l, &lens);
-        let longs: Vec<usize> = (0..n).filter(|i| long[*i]).collect();
-        if longs.len() < 2 {
-            return;
+        if prims.len() <= 4 || tries >= 8 || !join_one_step(prims, l, &lens, &long, max_r) {
+            return (lens, long);
         }
-        for (k, &a) in longs.iter().enumerate() {
-            let b = longs[(k + 1) % longs.len()];
-            if !parallel_walls(prims, a, b) || longest_across(prims, &lens, a, b).is_some() {
-                continue;
-            }
-            let Geom::Line(la) = prims[a].geom else {
-                continue;
-            };
-            // Positions between a and b (1 ..= m), as offsets from a.
-            let m = (b + n - a) % n - 1;
-            let at = |k: usize| (a + k) % n;
-            let Some(seed) = (1..=m)
-                .filter(|&k| {
-                    let p = &prims[at(k)];
-                    p.walls >= MIN_SUPPORT
-                        && matches!(p.geom, Geom::Line(lc) if cross(la.d, lc.d).abs() >= ACROSS_SIN)
-                })
-                .max_by_key(|&k| (prims[at(k)].walls, std::cmp::Reverse(k)))
-            else {
-                continue;
-            };
-            let Geom::Line(ls) = prims[at(seed)].geom else {
-                continue;
-            };
-            let band = wall_band(line_sigma(&ls, &prims[at(seed)].support));
-            let (mut lo, mut hi) = (seed, seed);
-            let mut line = ls;
-            loop {
-                let mut grown = false;
-                for k in [lo.wrapping_sub(1), hi + 1] {
-                    if k == 0 || k > m {
-                        continue;
-                    }
-                    let p = &prims[at(k)];
-                    if p.walls < MIN_SUPPORT {
-                        continue;
-                    }
-                    let pts: Vec<[f64; 2]> = (lo.min(k)..=hi.max(k))
-                        .flat_map(|j| prims[at(j)].support.iter().copied())
-                        .collect();
-                    let Some(fit) = fit_line_robust(&pts, line.d, NOISE_FLOOR) else {
-                        continue;
-                    };
-                    if (lo.min(k)..=hi.max(k)).all(|j| share_within(&fit, &prims[at(j)].support, band) >= 0.7)
-                    {
-                        line = fit;
-                        lo = lo.min(k);
-                        hi = hi.max(k);
-                        grown = true;
-                    }
-                }
-                if !grown {
-                    break;
-                }
-            }
-            if lo == hi {
-                continue;
-            }
-            let pts: Vec<[f64; 2]> = (lo..=hi)
-                .flat_map(|j| prims[at(j)].support.iter().copied())
-                .collect();
-            if extent_along(&line, &pts) < LONG
-                || cross(la.d, line.d).abs() < ACROSS_SIN
-                || curved(&line, &pts, max_r)
-            {
-                continue;
-            }
-            // One piece from lo to hi: rotate so that the run does not wrap.
-            prims.rotate_left(at(lo));
-            let run = hi - lo + 1;
-            let len: usize = prims[..run].iter().map(|p| p.len).sum();
-            let seen: usize = prims[..run].iter().map(|p| p.seen).sum();
-            prims.drain(1..run);
-            let p = &mut prims[0];
-            p.len = len;
-            p.seen = seen;
-            p.support = pts;
-            p.geom = Geom::Line(line);
-            p.fillet = false;
-            refit_one(p, l);
-            continue 'again;
-        }
-        return;
+        tries += 1;
     }
+}
+
+/// The first join of [`join_step_fragments`] (pieces' lengths `lens`, long walls `long`): whether
+/// one was made.
+fn join_one_step(prims: &mut Vec<Prim>, l: &[[f64; 2]], lens: &[f64], long: &[bool], max_r: f64) -> bool {
+    let n = prims.len();
+    let longs: Vec<usize> = (0..n).filter(|i| long[*i]).collect();
+    if longs.len() < 2 {
+        return false;
+    }
+    for (k, &a) in longs.iter().enumerate() {
+        let b = longs[(k + 1) % longs.len()];
+        if !parallel_walls(prims, a, b) || longest_across(prims, lens, a, b).is_some() {
+            continue;
+        }
+        let Geom::Line(la) = prims[a].geom else {
+            continue;
+        };
+        // Positions between a and b (1 ..= m), as offsets from a.
+        let m = (b + n - a) % n - 1;
+        let at = |k: usize| (a + k) % n;
+        let Some(seed) = (1..=m)
+            .filter(|&k| {
+                let p = &prims[at(k)];
+                p.walls >= MIN_SUPPORT
+                    && matches!(p.geom, Geom::Line(lc) if cross(la.d, lc.d).abs() >= ACROSS_SIN)
+            })
+            .max_by_key(|&k| (prims[at(k)].walls, std::cmp::Reverse(k)))
+        else {
+            continue;
+        };
+        let Geom::Line(ls) = prims[at(seed)].geom else {
+            continue;
+        };
+        let band = wall_band(line_sigma(&ls, &prims[at(seed)].support));
+        let (mut lo, mut hi) = (seed, seed);
+        let mut line = ls;
+        let mut pts = prims[at(seed)].support.clone();
+        loop {
+            let mut grown = false;
+            for k in [lo.wrapping_sub(1), hi + 1] {
+                if k == 0 || k > m || prims[at(k)].walls < MIN_SUPPORT {
+                    continue;
+                }
+                let with: Vec<[f64; 2]> = (lo.min(k)..=hi.max(k))
+                    .flat_map(|j| prims[at(j)].support.iter().copied())
+                    .collect();
+                let Some(fit) = fit_line_robust(&with, line.d, NOISE_FLOOR) else {
+                    continue;
+                };
+                if (lo.min(k)..=hi.max(k)).all(|j| share_within(&fit, &prims[at(j)].support, band) >= 0.7) {
+                    line = fit;
+                    pts = with;
+                    lo = lo.min(k);
+                    hi = hi.max(k);
+                    grown = true;
+                }
+            }
+            if !grown {
+                break;
+            }
+        }
+        if lo == hi
+            || extent_along(&line, &pts) < LONG
+            || cross(la.d, line.d).abs() < ACROSS_SIN
+            || curved(&line, &pts, max_r)
+        {
+            continue;
+        }
+        // One piece from lo to hi: rotate so that the run does not wrap.
+        prims.rotate_left(at(lo));
+        let run = hi - lo + 1;
+        let len: usize = prims[..run].iter().map(|p| p.len).sum();
+        let seen: usize = prims[..run].iter().map(|p| p.seen).sum();
+        prims.drain(1..run);
+        let p = &mut prims[0];
+        p.len = len;
+        p.seen = seen;
+        p.support = pts;
+        p.geom = Geom::Line(line);
+        p.fillet = false;
+        refit_one(p, l);
+        return true;
+    }
+    false
 }
 
 /// Whether the scan saw both walls run on to their sharp intersection `corner` behind a fillet
