@@ -238,11 +238,11 @@ fn fit_seed(pts: &[V3], index: &SpatialIndex, s: usize, fp: &FitParams) -> Optio
     if 5 * inside > n_in {
         return None;
     }
-    let mut angles: Vec<f64> = inl
+    let dirs: Vec<[f64; 2]> = inl
         .iter()
-        .map(|&k| (q[k][1] - c.c[1]).atan2(q[k][0] - c.c[0]))
+        .map(|&k| [q[k][0] - c.c[0], q[k][1] - c.c[1]])
         .collect();
-    let (span, hole) = arc_stats(&mut angles);
+    let (span, hole) = arc_stats_dirs(&dirs);
     if span < 0.8 || hole > 0.5 * span {
         return None;
     }
@@ -255,6 +255,82 @@ fn fit_seed(pts: &[V3], index: &SpatialIndex, s: usize, fp: &FitParams) -> Optio
         },
         rms,
     ))
+}
+
+/// [`arc_stats`] of the angles of `dirs` (vectors from a circle's centre; the zero vector counts
+/// as angle 0, as `atan2(0, 0)`), with an arctangent for the two largest gaps only: the directions
+/// are ordered by [`pseudo_angle`] and the gaps compared by [`pseudo_turn`], both strictly
+/// increasing in the true angle, so the same gaps are found (up to exact ties) and measured as
+/// `arc_stats` measures them.
+pub fn arc_stats_dirs(dirs: &[[f64; 2]]) -> (f64, f64) {
+    let n = dirs.len();
+    if n < 2 {
+        return (0.0, 0.0);
+    }
+    let mut k: Vec<(f64, [f64; 2])> = dirs
+        .iter()
+        .map(|&d| {
+            // −0.0 as +0.0 (the pseudo-angle's convention: a direction along −x is at +π).
+            let d = if d[0] == 0.0 && d[1] == 0.0 {
+                [1.0, 0.0]
+            } else {
+                [d[0], d[1] + 0.0]
+            };
+            (pseudo_angle(d[0], d[1]), d)
+        })
+        .collect();
+    k.sort_by(|a, b| a.0.total_cmp(&b.0));
+    // Gap j runs from k[j] to k[j + 1]; gap n − 1 wraps from the last to the first (a full turn
+    // when all directions are equal). The wrap is looked at first, ties keep the earlier gap.
+    let turn = |j: usize| {
+        let (a, b) = (k[j], k[(j + 1) % n]);
+        let kd = if j == n - 1 { b.0 + 4.0 - a.0 } else { b.0 - a.0 };
+        pseudo_turn(a.1, b.1, kd)
+    };
+    let (mut i1, mut t1) = (n - 1, turn(n - 1));
+    let (mut i2, mut t2) = (usize::MAX, f64::NEG_INFINITY);
+    for j in 0..n - 1 {
+        let t = turn(j);
+        if t > t1 {
+            (i2, t2) = (i1, t1);
+            (i1, t1) = (j, t);
+        } else if t > t2 {
+            (i2, t2) = (j, t);
+        }
+    }
+    let angle = |j: usize| k[j].1[1].atan2(k[j].1[0]);
+    let gap = |j: usize| {
+        if j == n - 1 {
+            angle(0) + std::f64::consts::TAU - angle(n - 1)
+        } else {
+            angle(j + 1) - angle(j)
+        }
+    };
+    (std::f64::consts::TAU - gap(i1), gap(i2).max(0.0))
+}
+
+/// A strictly increasing function of the counter-clockwise turn from direction `a` to `b` in
+/// [0, 2π] (values in [0, 4]), without the arctangent. `kd` is the pseudo-angle difference of the
+/// turn (in [0, 4]); the turn is at least `kd` radians and at most 2π − (4 − `kd`), so it tells a
+/// turn near 0 from one near 2π where the sign of the cross product is round-off.
+fn pseudo_turn(a: [f64; 2], b: [f64; 2], kd: f64) -> f64 {
+    let cr = a[0] * b[1] - a[1] * b[0];
+    let dt = a[0] * b[0] + a[1] * b[1];
+    let s = cr.abs() + dt.abs();
+    let t = if s > 0.0 { dt / s } else { 1.0 };
+    // Below half a turn: 1 − t ∈ [0, 2]; above it: 3 + t ∈ [2, 4] (both 2 at half a turn).
+    let below_half = if kd < 1.0 {
+        true
+    } else if kd > 3.0 {
+        false
+    } else {
+        cr >= 0.0
+    };
+    if below_half {
+        1.0 - t
+    } else {
+        3.0 + t
+    }
 }
 
 /// The angular extent (radians) covered by a set of angles (2π minus the largest empty gap) and the
@@ -281,6 +357,52 @@ pub fn arc_stats(angles: &mut [f64]) -> (f64, f64) {
 #[cfg(test)]
 mod tests {
     use super::pseudo_angle;
+
+    #[test]
+    fn arc_stats_dirs_measures_like_arc_stats_of_the_angles() {
+        let mut rng = crate::rng::Rng::stream(7, 1);
+        for case in 0..400 {
+            let n = 2 + case % 60;
+            // Arcs of every extent, with holes, duplicates, axis directions and the zero vector.
+            let a0 = rng.f64() * 7.0 - 3.5;
+            let ext = rng.f64() * 6.5;
+            let mut dirs: Vec<[f64; 2]> = (0..n)
+                .map(|_| {
+                    let mut a = a0 + ext * rng.f64();
+                    if rng.below(5) == 0 {
+                        a = a0 + ext * 0.5; // a cluster: equal angles
+                    }
+                    let r = 0.005 + 0.05 * rng.f64();
+                    [r * a.cos(), r * a.sin()]
+                })
+                .collect();
+            match case % 7 {
+                0 => dirs[0] = [0.0, 0.0],
+                1 => dirs[0] = [-0.02, 0.0],
+                2 => dirs[0] = [0.0, -0.01],
+                3 => dirs[n - 1] = dirs[0],
+                // Nearly equal directions (the cross product's sign is round-off).
+                4 => {
+                    let d = dirs[0];
+                    dirs[n - 1] = [d[0], d[1] * (1.0 + 1e-15)];
+                    if n > 2 {
+                        dirs[1] = [d[0] * (1.0 - 1e-15), d[1]];
+                    }
+                }
+                _ => {}
+            }
+            let mut ang: Vec<f64> = dirs.iter().map(|d| d[1].atan2(d[0])).collect();
+            let want = super::arc_stats(&mut ang);
+            let got = super::arc_stats_dirs(&dirs);
+            assert!(
+                (got.0 - want.0).abs() < 1e-12 && (got.1 - want.1).abs() < 1e-12,
+                "case {case}: {got:?} vs {want:?}"
+            );
+        }
+        // All directions equal: no extent, and one direction alone the same.
+        assert_eq!(super::arc_stats_dirs(&[[0.01, 0.02]; 5]), (0.0, 0.0));
+        assert_eq!(super::arc_stats_dirs(&[[0.01, 0.02]]), (0.0, 0.0));
+    }
 
     #[test]
     fn pseudo_angle_orders_like_atan2() {

@@ -7,7 +7,7 @@
 //! local cable radius. Seeds whose neighbourhood is not a tube of plausible radius (planes of
 //! brackets and boxes, box edges, thin rungs, buckets, mist) give nothing.
 
-use super::fit::{arc_stats, AxisPoint};
+use super::fit::{arc_stats_dirs, AxisPoint};
 use super::geom::*;
 use crate::cloud::SpatialIndex;
 use crate::deadline::Deadline;
@@ -152,7 +152,7 @@ fn fit_seed(
         if (((w[0] - c.c[0]).powi(2) + (w[1] - c.c[1]).powi(2)).sqrt() - c.r).abs() >= clip2 {
             continue;
         }
-        angles.push((w[1] - c.c[1]).atan2(w[0] - c.c[0]));
+        angles.push([w[0] - c.c[0], w[1] - c.c[1]]);
         // The surface normal, oriented away from the centre: radial on a tube; on a sharp edge
         // fitted by a circle the normals bunch at the two face directions instead.
         let n = nrm[j].0;
@@ -161,13 +161,13 @@ fn fit_seed(
             a = -a;
             b = -b;
         }
-        normal_angles.push(b.atan2(a));
+        normal_angles.push([a, b]);
     }
-    let (span, hole) = arc_stats(&mut angles);
+    let (span, hole) = arc_stats_dirs(&angles);
     if span < 0.9 || hole > 0.35 * span {
         return None;
     }
-    let (nspan, nhole) = arc_stats(&mut normal_angles);
+    let (nspan, nhole) = arc_stats_dirs(&normal_angles);
     if nspan < 0.6 * span || nhole > 0.3 * nspan {
         return None;
     }

@@ -8,7 +8,7 @@
 //! ahead (left to the joining); gaps it crossed are bridged by the Hermite curve of the skeleton
 //! join.
 
-use super::fit::arc_stats;
+use super::fit::arc_stats_dirs;
 use super::geom::*;
 use super::refine::Refined;
 use super::trace::{bridge_points, end_tangent};
@@ -206,13 +206,13 @@ fn slab_fit(
         let dy = x[1] - c.c[1];
         let e = (dx * dx + dy * dy).sqrt() - r;
         if e.abs() < clip {
-            ang.push(dy.atan2(dx));
+            ang.push([dx, dy]);
             a_sum += a;
         } else if e < -0.5 * r {
             inner += 1;
         }
     }
-    let (span, hole) = arc_stats(&mut ang);
+    let (span, hole) = arc_stats_dirs(&ang);
     if span < 0.9 || hole > 0.6 * span || 3 * inner > n_in {
         return None;
     }

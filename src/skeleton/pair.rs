@@ -440,11 +440,8 @@ fn window_partner(q: &[[f64; 2]], r: f64, pp: &PairParams, rng: &mut crate::rng:
     }
     // A real arc, not a flat patch (a rack arm or a wall seen through the band) or a corner.
     let inl: Vec<[f64; 2]> = own_b.iter().filter(|p| res(&cb, p) < eps).copied().collect();
-    let mut ang: Vec<f64> = inl
-        .iter()
-        .map(|p| (p[1] - cb.c[1]).atan2(p[0] - cb.c[0]))
-        .collect();
-    let (span, hole) = super::fit::arc_stats(&mut ang);
+    let dirs: Vec<[f64; 2]> = inl.iter().map(|p| [p[0] - cb.c[0], p[1] - cb.c[1]]).collect();
+    let (span, hole) = super::fit::arc_stats_dirs(&dirs);
     if span < 0.9 || hole > 0.5 * span {
         return None;
     }

@@ -5,7 +5,7 @@
 //! first free (local radius), then with the cable's robust radius fixed (the centre of a partial arc
 //! is much better determined when the radius is known). The centre puts the vertex on the true axis.
 
-use super::fit::arc_stats;
+use super::fit::arc_stats_dirs;
 use super::geom::*;
 use super::trace::{bridge_points, end_tangent, RawCable};
 use crate::cloud::SpatialIndex;
@@ -240,12 +240,12 @@ fn refine_one(w: &Work, per_v: &[Vec<usize>], pts: &[V3], rp: &RefineParams) -> 
         .collect();
     let clip = |r: f64| (3.0 * rp.eps).max(0.25 * r);
     let good_arc = |q: &[[f64; 2]], c: &Circle, cl: f64| {
-        let mut ang: Vec<f64> = q
+        let dirs: Vec<[f64; 2]> = q
             .iter()
             .filter(|p| (norm2d(p[0] - c.c[0], p[1] - c.c[1]) - c.r).abs() < cl)
-            .map(|p| (p[1] - c.c[1]).atan2(p[0] - c.c[0]))
+            .map(|p| [p[0] - c.c[0], p[1] - c.c[1]])
             .collect();
-        let (span, hole) = arc_stats(&mut ang);
+        let (span, hole) = arc_stats_dirs(&dirs);
         span >= 1.0 && hole <= 0.3 * span
     };
     // Free fits: local radius.
