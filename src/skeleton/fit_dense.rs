@@ -146,13 +146,13 @@ fn fit_seed(
     if seed_res > clip2 || rms > (1.6 * fp.eps).max(0.06 * c.r) || n_in < 8 || 2 * n_in < nb.len() {
         return None;
     }
-    let mut angles = Vec::with_capacity(q.len());
-    let mut normal_angles = Vec::with_capacity(q.len());
+    let mut dirs = Vec::with_capacity(q.len());
+    let mut normal_dirs = Vec::with_capacity(q.len());
     for (w, &j) in q.iter().zip(&nb) {
         if (((w[0] - c.c[0]).powi(2) + (w[1] - c.c[1]).powi(2)).sqrt() - c.r).abs() >= clip2 {
             continue;
         }
-        angles.push([w[0] - c.c[0], w[1] - c.c[1]]);
+        dirs.push([w[0] - c.c[0], w[1] - c.c[1]]);
         // The surface normal, oriented away from the centre: radial on a tube; on a sharp edge
         // fitted by a circle the normals bunch at the two face directions instead.
         let n = nrm[j].0;
@@ -161,13 +161,13 @@ fn fit_seed(
             a = -a;
             b = -b;
         }
-        normal_angles.push([a, b]);
+        normal_dirs.push([a, b]);
     }
-    let (span, hole) = arc_stats_dirs(&angles);
+    let (span, hole) = arc_stats_dirs(&dirs);
     if span < 0.9 || hole > 0.35 * span {
         return None;
     }
-    let (nspan, nhole) = arc_stats_dirs(&normal_angles);
+    let (nspan, nhole) = arc_stats_dirs(&normal_dirs);
     if nspan < 0.6 * span || nhole > 0.3 * nspan {
         return None;
     }

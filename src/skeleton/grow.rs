@@ -198,7 +198,7 @@ fn slab_fit(
         return None;
     }
     // A real one-sided arc: spread over the circle without a hole, empty inside.
-    let mut ang = Vec::new();
+    let mut dirs = Vec::new();
     let mut a_sum = 0.0;
     let mut inner = 0usize;
     for (x, a) in q.iter().zip(&along) {
@@ -206,17 +206,17 @@ fn slab_fit(
         let dy = x[1] - c.c[1];
         let e = (dx * dx + dy * dy).sqrt() - r;
         if e.abs() < clip {
-            ang.push([dx, dy]);
+            dirs.push([dx, dy]);
             a_sum += a;
         } else if e < -0.5 * r {
             inner += 1;
         }
     }
-    let (span, hole) = arc_stats_dirs(&ang);
+    let (span, hole) = arc_stats_dirs(&dirs);
     if span < 0.9 || hole > 0.6 * span || 3 * inner > n_in {
         return None;
     }
-    let a_mean = a_sum / ang.len().max(1) as f64;
+    let a_mean = a_sum / dirs.len().max(1) as f64;
     Some((
         add(add(o, scale(t, a_mean)), add(scale(u, c.c[0]), scale(v, c.c[1]))),
         n_in,
