@@ -115,8 +115,8 @@ fn seed_circle(q: &[[f64; 2]], fp: &FitParams, rng: &mut crate::rng::Rng) -> Opt
         }
     }
     let (_, c0) = best?;
-    let (c1, _, _) = fit_circle_geometric(q, c0, 2.0 * fp.eps, None, 4)?;
-    let out = fit_circle_geometric(q, c1, 1.5 * fp.eps, None, 4)?;
+    let (c1, _, _) = fit_circle_geometric(q, c0, 2.0 * fp.eps, None, 6)?;
+    let out = fit_circle_geometric(q, c1, 1.5 * fp.eps, None, 6)?;
     // One circle laid over two touching cables leaves structured residuals (outside at each
     // cable's crown, inside at the crease): too few sign runs along the arc.
     let mut res: Vec<(f64, f64)> = q
