@@ -262,8 +262,8 @@ fn refine_one(w: &Work, per_v: &[Vec<usize>], pts: &[V3], rp: &RefineParams) -> 
             // Centre first with the prior radius, then radius and centre free within a tight
             // band: a wide band lets the points of a touching partner near the crease pull the
             // circle out to the pair's envelope.
-            let (c0, _, _) = fit_circle_geometric(q, init, clip(w.radius), Some(w.radius), 6)?;
-            let (c, _, n_in) = fit_circle_geometric(q, c0, 1.5 * rp.eps, None, 6)?;
+            let (c0, _, _) = fit_circle_geometric(q, init, clip(w.radius), Some(w.radius), 10)?;
+            let (c, _, n_in) = fit_circle_geometric(q, c0, 1.5 * rp.eps, None, 10)?;
             let ok = c.r >= 0.6 * rp.r_min
                 && c.r <= 1.4 * rp.r_max
                 && c.c[0].hypot(c.c[1]) < 0.8 * w.radius.max(c.r)
@@ -310,7 +310,7 @@ fn refine_one(w: &Work, per_v: &[Vec<usize>], pts: &[V3], rp: &RefineParams) -> 
                         return 0.0;
                     }
                     let init = start(k, r);
-                    let c = fit_circle_geometric(q, init, clip(r), Some(r), 6)
+                    let c = fit_circle_geometric(q, init, clip(r), Some(r), 10)
                         .map(|f| f.0)
                         .unwrap_or(init);
                     q.iter()
@@ -338,7 +338,7 @@ fn refine_one(w: &Work, per_v: &[Vec<usize>], pts: &[V3], rp: &RefineParams) -> 
             if q.len() < 8 {
                 return None;
             }
-            let (c, _, n_in) = fit_circle_geometric(q, start(k, radius), clip(radius), Some(radius), 6)?;
+            let (c, _, n_in) = fit_circle_geometric(q, start(k, radius), clip(radius), Some(radius), 10)?;
             if n_in < 8 || c.c[0].hypot(c.c[1]) > 0.8 * radius || !good_arc(q, &c, clip(radius)) {
                 return None;
             }
