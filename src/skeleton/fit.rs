@@ -257,11 +257,13 @@ fn fit_seed(pts: &[V3], index: &SpatialIndex, s: usize, fp: &FitParams) -> Optio
     ))
 }
 
-/// [`arc_stats`] of the angles of `dirs` (vectors from a circle's centre; the zero vector counts
-/// as angle 0, as `atan2(0, 0)`), with an arctangent for the two largest gaps only: the directions
-/// are ordered by [`pseudo_angle`] and the gaps compared by [`pseudo_turn`], both strictly
-/// increasing in the true angle, so the same gaps are found (up to exact ties) and measured as
-/// `arc_stats` measures them.
+/// The angular extent (radians) covered by the directions `dirs` (vectors from a circle's centre;
+/// the zero vector counts as angle 0, as `atan2(0, 0)`): 2π minus the largest empty gap, and the
+/// largest empty gap inside that extent (a sharp edge fitted by a circle leaves one at the
+/// corner). With an arctangent for the two largest gaps only: the directions are ordered by
+/// [`pseudo_angle`] and the gaps compared by [`pseudo_turn`], both strictly increasing in the true
+/// angle, so the gaps found (up to exact ties) and their sizes are those of the sorted `atan2`
+/// angles.
 pub fn arc_stats_dirs(dirs: &[[f64; 2]]) -> (f64, f64) {
     let n = dirs.len();
     if n < 2 {
@@ -288,7 +290,8 @@ pub fn arc_stats_dirs(dirs: &[[f64; 2]]) -> (f64, f64) {
         pseudo_turn(a.1, b.1, kd)
     };
     let (mut i1, mut t1) = (n - 1, turn(n - 1));
-    let (mut i2, mut t2) = (usize::MAX, f64::NEG_INFINITY);
+    // A valid index even when every comparison is NaN (non-finite directions): no panic.
+    let (mut i2, mut t2) = (0, f64::NEG_INFINITY);
     for j in 0..n - 1 {
         let t = turn(j);
         if t > t1 {
@@ -333,30 +336,30 @@ fn pseudo_turn(a: [f64; 2], b: [f64; 2], kd: f64) -> f64 {
     }
 }
 
-/// The angular extent (radians) covered by a set of angles (2π minus the largest empty gap) and the
-/// largest empty gap inside that extent (a sharp edge fitted by a circle leaves one at the corner).
-pub fn arc_stats(angles: &mut [f64]) -> (f64, f64) {
-    if angles.len() < 2 {
-        return (0.0, 0.0);
-    }
-    angles.sort_by(f64::total_cmp);
-    let mut g1 = angles[0] + std::f64::consts::TAU - angles[angles.len() - 1];
-    let mut g2 = 0.0f64;
-    for w in angles.windows(2) {
-        let g = w[1] - w[0];
-        if g > g1 {
-            g2 = g1;
-            g1 = g;
-        } else {
-            g2 = g2.max(g);
-        }
-    }
-    (std::f64::consts::TAU - g1, g2)
-}
-
 #[cfg(test)]
 mod tests {
     use super::pseudo_angle;
+
+    /// Extent and largest hole from the sorted `atan2` angles, as the stage computed them before
+    /// [`super::arc_stats_dirs`]: the reference it is checked against.
+    fn arc_stats(angles: &mut [f64]) -> (f64, f64) {
+        if angles.len() < 2 {
+            return (0.0, 0.0);
+        }
+        angles.sort_by(f64::total_cmp);
+        let mut g1 = angles[0] + std::f64::consts::TAU - angles[angles.len() - 1];
+        let mut g2 = 0.0f64;
+        for w in angles.windows(2) {
+            let g = w[1] - w[0];
+            if g > g1 {
+                g2 = g1;
+                g1 = g;
+            } else {
+                g2 = g2.max(g);
+            }
+        }
+        (std::f64::consts::TAU - g1, g2)
+    }
 
     #[test]
     fn arc_stats_dirs_measures_like_arc_stats_of_the_angles() {
@@ -392,7 +395,7 @@ mod tests {
                 _ => {}
             }
             let mut ang: Vec<f64> = dirs.iter().map(|d| d[1].atan2(d[0])).collect();
-            let want = super::arc_stats(&mut ang);
+            let want = arc_stats(&mut ang);
             let got = super::arc_stats_dirs(&dirs);
             assert!(
                 (got.0 - want.0).abs() < 1e-12 && (got.1 - want.1).abs() < 1e-12,
@@ -402,6 +405,11 @@ mod tests {
         // All directions equal: no extent, and one direction alone the same.
         assert_eq!(super::arc_stats_dirs(&[[0.01, 0.02]; 5]), (0.0, 0.0));
         assert_eq!(super::arc_stats_dirs(&[[0.01, 0.02]]), (0.0, 0.0));
+        // Non-finite directions (a degenerate normal) do not panic; [∞, 1] against [1, 1] makes
+        // every gap's comparison NaN.
+        let _ = super::arc_stats_dirs(&[[f64::INFINITY, 1.0], [1.0, 1.0]]);
+        let _ = super::arc_stats_dirs(&[[f64::NAN, 0.0], [f64::NAN, f64::NAN]]);
+        let _ = super::arc_stats_dirs(&[[f64::NAN, 0.0], [0.0, 1.0], [1.0, 0.0]]);
     }
 
     #[test]
