@@ -687,6 +687,7 @@ fn complete_prepared(p: Prepared, contour: &[[f64; 2]], segments: &[Segment]) ->
     // Growth and joining can assemble a ladder rail from pieces each too short to be taken for
     // one before: the ladder test again on the final cables.
     drop_ladders(&mut keep, (ctx.ceiling_z - ctx.floor_z).abs(), ctx.neck.as_ref());
+    drop_steep(&mut keep);
     let mut cables: Vec<Cable> = keep.into_iter().map(|c| finish(c, ctx, opts, z_range)).collect();
     cables.sort_by(|a, b| {
         let ka = a.centerline.first().map(|p| (p[0], p[1])).unwrap_or_default();
@@ -808,6 +809,20 @@ fn drop_ladders(cables: &mut Vec<refine::Refined>, height: f64, neck: Option<&cr
         let k = !vertical[i] && !rung[i];
         i += 1;
         k
+    });
+}
+
+/// Drops the final pieces that are steep as a whole (end-to-end rise per length above
+/// [`LADDER_STEEPNESS`]) but too short to be a ladder member: a post or upright bar of a rack
+/// traced as a tube. A cable climbing to its rack runs on along it, so after growth and joining
+/// its steep stretch is part of a longer, flatter piece.
+fn drop_steep(cables: &mut Vec<refine::Refined>) {
+    cables.retain(|c| {
+        let (Some(a), Some(b)) = (c.pts.first(), c.pts.last()) else {
+            return true;
+        };
+        let l = polyline_length(&c.pts);
+        !(l > 0.0 && (b[2] - a[2]).abs() / l > LADDER_STEEPNESS)
     });
 }
 
@@ -1563,6 +1578,21 @@ mod tests {
         assert_eq!(v.len(), 2);
         assert_eq!(v[0].pts, climbing.pts);
         assert_eq!(v[1].pts, longer_rest.pts);
+    }
+
+    /// A rack post traced as a 0.6 m tube (60k and 1M sample wells: the bracket ghosts are upright
+    /// pieces of 0.4–0.75 m) is dropped; a cable climbing 0.6 m to its rack and running on along
+    /// it, and a cable sloping down to a duct at 40°, are kept.
+    #[test]
+    fn a_short_upright_piece_is_dropped() {
+        let post = through(&[[0.0, 0.0, -0.7], [0.02, 0.01, -0.1]], 0.02);
+        let climbing = through(&[[0.5, 0.5, -0.9], [0.5, 0.5, -0.3], [2.0, 0.5, -0.3]], 0.03);
+        let sloping = through(&[[1.0, 0.0, 0.5], [1.6, 0.0, 0.0]], 0.025);
+        let mut v = vec![post, climbing.clone(), sloping.clone()];
+        drop_steep(&mut v);
+        assert_eq!(v.len(), 2);
+        assert_eq!(v[0].pts, climbing.pts);
+        assert_eq!(v[1].pts, sloping.pts);
     }
 
     /// A rail under the neck traced on past its foot and down to a bracket on the wall (60k tee-s5:
