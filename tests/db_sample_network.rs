@@ -463,11 +463,12 @@ fn sample_network_links_degrade_gracefully() {
 
 /// The real pipeline on the sample scans: every found link is checked against the truth through the
 /// true cable each pipeline end lies on (scan frame). Prints found/true/false and why each missed
-/// link was missed. Asserted: at 1M points (the demo's density) no false link, and at least 89 of
-/// the 93 true ducts of seeds 1–3 found (of the four missed, two are one cable the scan has no
-/// point of: seed 2 W-008/c0, hidden behind the others from the single station); at 40k at least
-/// 47 of 93 and at most 10 false links; the demo's network (seed 1, 4 wells) every one of its 10
-/// (session 22's figures: a guard against regressions).
+/// link was missed. Asserted: at 1M points (the demo's density) no false link, and at least 90 of
+/// the 93 true ducts of seeds 1–3 found (of the three missed, two are one cable the scan has no
+/// point of: seed 2 W-008/c0, hidden behind the others from the single station; the third, seed 1
+/// W-001/c0:b, was lost on the diagonal of a lane change 3.7 m before its wall); at 40k at least
+/// 53 of 93 and at most 9 false links; the demo's network (seed 1, 4 wells) every one of its 10
+/// (session 34's figures, 90 / 55 with 9 false: a guard against regressions).
 #[test]
 fn sample_network_real_pipeline() {
     use wellbim::pipeline::{reconstruct, ReconstructOptions};
@@ -605,10 +606,10 @@ fn sample_network_real_pipeline() {
     }
     println!("totals (points -> true found, false, true): {totals:?}");
     let (found, _, truth) = totals[&1_000_000];
-    assert!(truth == 93 && found >= 89, "1M: {found} of {truth} true links");
+    assert!(truth == 93 && found >= 90, "1M: {found} of {truth} true links");
     let (found, false_links, truth) = totals[&40_000];
     assert!(
-        truth == 93 && found >= 52 && false_links <= 9,
+        truth == 93 && found >= 53 && false_links <= 9,
         "40k: {found} of {truth} true links, {false_links} false"
     );
 }

@@ -203,6 +203,9 @@ fn port_position(
     end: usize,
     e: &crate::pipeline::types::CableEnd,
 ) -> Option<PortAt> {
+    if let Some(port) = unhooked_port(contour, centerline, end) {
+        return Some(port);
+    }
     let p = e.point;
     let seen_unseen = seen_unseen(e);
     if boundary_distance(contour, [p[0], p[1]]) <= PORT_MAX_WALL_DISTANCE {
@@ -241,6 +244,119 @@ fn port_position(
             (t <= reach && !oblique).then(|| port(dh, t, dir))
         });
     extrapolated.or(e.wall.map(|_| (p, seen_unseen, e.direction)))
+}
+
+/// Straight stretch (m of centreline) a hooked end must have been seen along before its hook.
+const HOOK_STRAIGHT: f64 = 1.0;
+/// Longest and shortest hook (m of centreline back from the end) [`unhooked_port`] looks for.
+const HOOK_SPAN: [f64; 2] = [0.1, 0.8];
+/// Off-line distance (m) the straight stretch before a hook stays within.
+const HOOK_STRAIGHTNESS: f64 = 0.03;
+/// A hook's tip lies at least this far (m) off the straight stretch's line.
+const HOOK_OFFSET: f64 = 0.08;
+/// Plan turn (degrees) of a hook off the straight stretch: a trace gone astray onto a bracket arm
+/// or a crossing cable, not a cable bending round into a duct (up to 60°, then it is a bend).
+const HOOK_TURN: [f64; 2] = [20.0, 60.0];
+/// The continuation's line runs through the straight stretch from this far (m) back from its
+/// start: the start may lie a step into the hook.
+const HOOK_ANCHOR: f64 = 0.2;
+/// The straight stretch meets its wall within this angle of square (degrees).
+const HOOK_SQUARE_DEG: f64 = 15.0;
+
+/// A cable seen straight for [`HOOK_STRAIGHT`] m towards a wall it meets square, whose trace then
+/// turns off over its last [`HOOK_SPAN`] m — sideways by more than [`HOOK_OFFSET`], 20°–60° — just
+/// before that wall (the line, from [`HOOK_ANCHOR`] back along the straight stretch, reaches the
+/// wall within the hook's length + 0.5 m): the
+/// trace went astray at the end (onto a bracket arm under the cable, onto a crossing cable), and
+/// the cable goes on straight into its duct. The port is where the straight line meets the wall,
+/// facing square, at the straight stretch's height; its unseen length is that continuation.
+fn unhooked_port(contour: &[[f64; 2]], centerline: &[[f64; 3]], end: usize) -> Option<PortAt> {
+    let pts = from_end(centerline, end);
+    let tip = *pts.first()?;
+    let mut s = vec![0.0; pts.len()];
+    for i in 1..pts.len() {
+        s[i] = s[i - 1]
+            + norm3([
+                pts[i][0] - pts[i - 1][0],
+                pts[i][1] - pts[i - 1][1],
+                pts[i][2] - pts[i - 1][2],
+            ]);
+    }
+    let off = |q: [f64; 3], b: [f64; 3], u: [f64; 3]| {
+        let v = [q[0] - b[0], q[1] - b[1], q[2] - b[2]];
+        let along = v[0] * u[0] + v[1] * u[1] + v[2] * u[2];
+        (v[0] * v[0] + v[1] * v[1] + v[2] * v[2] - along * along)
+            .max(0.0)
+            .sqrt()
+    };
+    for i in 1..pts.len() {
+        let h = s[i];
+        if h < HOOK_SPAN[0] {
+            continue;
+        }
+        if h > HOOK_SPAN[1] {
+            return None;
+        }
+        let base = pts[i];
+        let far = point_along(&pts, h + HOOK_STRAIGHT)?;
+        let v = [base[0] - far[0], base[1] - far[1], base[2] - far[2]];
+        let l = norm3(v);
+        if l < 0.9 * HOOK_STRAIGHT {
+            continue;
+        }
+        let u = [v[0] / l, v[1] / l, v[2] / l];
+        let straight = pts[i..]
+            .iter()
+            .zip(&s[i..])
+            .take_while(|(_, &sj)| sj <= h + HOOK_STRAIGHT)
+            .all(|(q, _)| off(*q, base, u) <= HOOK_STRAIGHTNESS);
+        if !straight {
+            continue;
+        }
+        // the first stretch back from the end that is straight: the end either lies on its line
+        // (no hook) or is a hook
+        if off(tip, base, u) < HOOK_OFFSET {
+            return None;
+        }
+        // the line from the stretch's part away from the hook (its start may lie a step into it)
+        let anchor = point_along(&pts, h + HOOK_ANCHOR)?;
+        let v = [anchor[0] - far[0], anchor[1] - far[1], anchor[2] - far[2]];
+        let l = norm3(v);
+        let u = [v[0] / l, v[1] / l, v[2] / l];
+        let uhl = u[0].hypot(u[1]);
+        let kv = [tip[0] - base[0], tip[1] - base[1]];
+        let kl = kv[0].hypot(kv[1]);
+        if uhl < 0.9 || kl < 1e-6 {
+            return None;
+        }
+        let uh = [u[0] / uhl, u[1] / uhl];
+        let turn = ((uh[0] * kv[0] + uh[1] * kv[1]) / kl)
+            .clamp(-1.0, 1.0)
+            .acos()
+            .to_degrees();
+        if !(HOOK_TURN[0]..=HOOK_TURN[1]).contains(&turn) {
+            return None;
+        }
+        let a2 = [anchor[0], anchor[1]];
+        if !point_in_polygon(contour, a2) {
+            return None;
+        }
+        let (t, edge) = ray_hit(contour, a2, uh)?;
+        if t > h + HOOK_ANCHOR + 0.3 || squareness(contour, uh, edge) < HOOK_SQUARE_DEG.to_radians().cos() {
+            return None;
+        }
+        let slope = (u[2] / uhl).clamp(-0.15, 0.15);
+        return Some((
+            [
+                anchor[0] + uh[0] * t,
+                anchor[1] + uh[1] * t,
+                anchor[2] + slope * t,
+            ],
+            (t - HOOK_ANCHOR).max(0.0) * slope.hypot(1.0),
+            [uh[0], uh[1], 0.0],
+        ));
+    }
+    None
 }
 
 /// The stretch (m of centreline) before a short straight end piece whose direction tells an S-bend.
@@ -905,6 +1021,57 @@ mod tests {
         // beyond the longest continuation: no port
         let c = cable(0.0, -3.9, 0.4);
         assert!(port_position(&ARM, &c, 1, &b_end(&c)).is_none());
+    }
+
+    /// A cable seen straight up the arm at x = 0.2 to y = `y_bend`, then turned `turn_deg` towards
+    /// +x over `hook` m (dropping 1 cm per 5 cm): its end.
+    fn hooked(y_bend: f64, turn_deg: f64, hook: f64) -> (Vec<[f64; 3]>, CableEnd) {
+        let mut c: Vec<[f64; 3]> = (0..=((y_bend - 1.0) / 0.05).round() as usize)
+            .map(|i| [0.2, 1.0 + 0.05 * i as f64, -0.5])
+            .collect();
+        let a = turn_deg.to_radians();
+        let n = (hook / 0.05).round() as usize;
+        c.extend((1..=n).map(|i| {
+            let s = 0.05 * i as f64;
+            [0.2 + s * a.sin(), y_bend + s * a.cos(), -0.5 - 0.2 * s]
+        }));
+        let e = CableEnd {
+            point: *c.last().unwrap(),
+            wall: None,
+            direction: [a.sin(), a.cos(), -0.2],
+            unseen: 0.0,
+        };
+        (c, e)
+    }
+
+    /// A trace that went astray over its last 45 cm (onto a bracket arm: 35° sideways and down,
+    /// 1M network seed 1 W-002 C6) just before the wall its straight stretch meets square: the
+    /// port is where the straight line meets the wall, facing square, at the cable's height.
+    #[test]
+    fn a_hooked_end_before_its_wall_gets_its_port_on_the_straight_line() {
+        let (c, e) = hooked(3.55, 35.0, 0.45);
+        assert!(boundary_distance(&ARM, [e.point[0], e.point[1]]) < PORT_MAX_WALL_DISTANCE);
+        let (p, unseen, d) = port_position(&ARM, &c, 1, &e).unwrap();
+        assert!((p[0] - 0.2).abs() < 0.02 && (p[1] - 4.0).abs() < 1e-9, "{p:?}");
+        assert!((p[2] + 0.5).abs() < 0.01, "{p:?}");
+        assert!(d[1] > 0.999 && d[2] == 0.0, "{d:?}");
+        assert!((0.35..0.5).contains(&unseen), "{unseen}");
+        // the same end seen straight (no hook): the port is the end itself
+        let (c, e) = hooked(3.9, 0.0, 0.0);
+        let (p, unseen, _) = port_position(&ARM, &c, 1, &e).unwrap();
+        assert_eq!((p, unseen), (e.point, 0.0));
+    }
+
+    /// A cable bending round (more than 60°) into a duct in the side wall is not a hook: its port
+    /// stays at its end; nor is a hook far from the wall its straight stretch meets.
+    #[test]
+    fn a_bend_into_a_side_duct_or_a_turn_far_from_the_wall_is_no_hook() {
+        let (c, e) = hooked(3.0, 80.0, 0.45);
+        let (p, _, d) = port_position(&ARM, &c, 1, &e).unwrap();
+        assert_eq!((p, d), (e.point, e.direction));
+        let (c, e) = hooked(2.0, 35.0, 0.45);
+        assert_eq!(unhooked_port(&ARM, &c, 1), None);
+        assert!(port_position(&ARM, &c, 1, &e).is_none_or(|(p, _, _)| p[0] > 0.3));
     }
 
     #[test]

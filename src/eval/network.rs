@@ -8,7 +8,8 @@
 //! cut short of its wall still marks its duct's place in the cross-section, and its port is
 //! continued to the wall). A port whose end is farther from its wall end (carried along its
 //! bundle round a bend, [`crate::db::scan_ports`]) is identified by its cable and the true wall end
-//! within [`PORT_NEAR_WALL_END`] of the port. Ports that match no true end are named `?ID`, so
+//! within [`PORT_NEAR_WALL_END`] of the port (its cable: the last [`END_STRETCH`] of centreline
+//! before the end lies on it, as the end itself may hook off it). Ports that match no true end are named `?ID`, so
 //! every link through them counts as false.
 
 use crate::db::assets::AssetSet;
@@ -28,6 +29,10 @@ pub const END_NEAR_WALL_END: f64 = crate::db::PORT_MAX_EXTRAPOLATION + 0.1;
 /// is farther than [`END_NEAR_WALL_END`].
 pub const PORT_NEAR_WALL_END: f64 = 0.5;
 
+/// Arc length (m) back from a cable end along which its cable must lie on the true cable whose
+/// wall end a port is identified with (when the end itself did not match).
+pub const END_STRETCH: f64 = 1.0;
+
 /// The port id the database gives end `end` (0 or 1) of cable `cable` of well `well`.
 pub fn port_id(well: &str, cable: &str, end: usize) -> String {
     crate::db::port_name(&format!("{well}/{cable}"), end)
@@ -36,7 +41,8 @@ pub fn port_id(well: &str, cable: &str, end: usize) -> String {
 /// Pipeline port id → true port id, for the reconstruction `rec` of well `well` (scan frame, as
 /// `truth`): a cable end matched as the module says; and a port its end did not match (the end
 /// lost in the middle of the chamber, the port carried along its bundle to the wall) when the end
-/// lies on a true cable and the port within [`PORT_NEAR_WALL_END`] of that cable's wall end.
+/// or the cable's last [`END_STRETCH`] before it lies on a true cable and the port within
+/// [`PORT_NEAR_WALL_END`] of that cable's wall end.
 pub fn match_ports(well: &str, rec: &Reconstruction, truth: &Truth) -> BTreeMap<String, String> {
     let mut out = match_cable_ends(well, &rec.cables, &truth.cables);
     for sp in crate::db::scan_ports(&rec.chamber.contour, &rec.cables) {
@@ -45,12 +51,18 @@ pub fn match_ports(well: &str, rec: &Reconstruction, truth: &Truth) -> BTreeMap<
         if out.contains_key(&id) {
             continue;
         }
-        let p = c.ends[sp.end].point;
+        // the cable's last metre before this end (its end may hook off the cable, the port is
+        // then continued from the straight stretch before the hook)
+        let near_end = last_stretch(&c.centerline, sp.end, END_STRETCH);
         let hit = truth
             .cables
             .iter()
             .filter(|tc| tc.centerline.len() >= 2)
-            .filter(|tc| tc.centerline.iter().any(|q| d3(*q, p) < END_ON_CABLE))
+            .filter(|tc| {
+                near_end
+                    .iter()
+                    .any(|p| tc.centerline.iter().any(|q| d3(*q, *p) < END_ON_CABLE))
+            })
             .flat_map(|tc| {
                 let n = tc.centerline.len();
                 [(tc, 0, tc.centerline[0]), (tc, 1, tc.centerline[n - 1])]
@@ -63,6 +75,27 @@ pub fn match_ports(well: &str, rec: &Reconstruction, truth: &Truth) -> BTreeMap<
         }
     }
     out
+}
+
+/// The points of `centerline` within arc length `span` of its end `end` (0: first, else last).
+fn last_stretch(centerline: &[[f64; 3]], end: usize, span: f64) -> Vec<[f64; 3]> {
+    let mut pts: Vec<[f64; 3]> = Vec::new();
+    let mut acc = 0.0;
+    let ordered: Box<dyn Iterator<Item = &[f64; 3]>> = if end == 0 {
+        Box::new(centerline.iter())
+    } else {
+        Box::new(centerline.iter().rev())
+    };
+    for q in ordered {
+        if let Some(last) = pts.last() {
+            acc += d3(*last, *q);
+            if acc > span {
+                break;
+            }
+        }
+        pts.push(*q);
+    }
+    pts
 }
 
 fn match_cable_ends(well: &str, cables: &[Cable], truth: &[TruthCable]) -> BTreeMap<String, String> {
