@@ -14,7 +14,7 @@ use export_support::validate;
 use std::collections::{BTreeMap, BTreeSet};
 use wellbim::db::assets::AssetSet;
 use wellbim::db::{Database, Georef, Selection, WellInput};
-use wellbim::eval::network::{canon, match_ports, pair, port_id as port};
+use wellbim::eval::network::{canon, match_ports, pair, port_id as port, score_network};
 use wellbim::georef::{fit_control_points, Crs, FitOptions};
 use wellbim::pipeline::types::{
     AlphaInfo, Cable, CableEnd, Chamber, Reconstruction, Source, RECONSTRUCTION_SCHEMA,
@@ -468,7 +468,10 @@ fn sample_network_links_degrade_gracefully() {
 /// point of: seed 2 W-008/c0, hidden behind the others from the single station; the third, seed 1
 /// W-001/c0:b, was lost on the diagonal of a lane change 3.7 m before its wall); at 40k at least
 /// 53 of 93 and at most 9 false links; the demo's network (seed 1, 4 wells) every one of its 10
-/// (session 34's figures, 90 / 55 with 9 false: a guard against regressions).
+/// (session 34's figures, 90 / 55 with 9 false: a guard against regressions). Runs are scored as
+/// the demo scores them (`eval::network::score_network`): at 1M at least 19 of the 21 true runs
+/// come out whole and every run found is a part of a true one (session 34: 5 / 6 / 8 of 6 / 7 / 8;
+/// the two split by the missed links above).
 #[test]
 fn sample_network_real_pipeline() {
     use wellbim::pipeline::{reconstruct, ReconstructOptions};
@@ -477,6 +480,8 @@ fn sample_network_real_pipeline() {
     // --network`) and 1M (a low-resolution terrestrial scan, the demo's density)
     // (points, wells > 4) -> (true links found, false links, true links)
     let mut totals: BTreeMap<usize, (usize, usize, usize)> = BTreeMap::new();
+    // (points, wells > 4) -> (runs as in the truth, found runs a part of a true one, found, true)
+    let mut run_totals: BTreeMap<usize, (usize, usize, usize, usize)> = BTreeMap::new();
     for (seed, wells, points) in [
         (1u64, 4usize, 1_000_000usize),
         (1u64, 8usize, 40_000usize),
@@ -521,13 +526,18 @@ fn sample_network_real_pipeline() {
         let a = db.load_assets(&Selection::default()).unwrap();
         let (links, runs) = expected(&net, &BTreeSet::new());
         let o = compare(&a, &links, &runs, &|p| rename.get(p).cloned());
+        // runs scored as `wellbim demo` does (a pipeline cable is named by either matched end)
+        let sc = score_network(&net.truth, &a, &rename);
         println!(
-            "real pipeline seed {seed}, {points} points: cable ends on a true cable near its wall end {ends_found} of {ends_true}; {} true links, {} found ({} true, {} false), runs {}",
+            "real pipeline seed {seed}, {points} points: cable ends on a true cable near its wall end {ends_found} of {ends_true}; {} true links, {} found ({} true, {} false); runs: {} of {} as in the truth, {} of {} found a part of one",
             o.truth,
             o.found,
             o.found - o.false_links.len(),
             o.false_links.len(),
-            if o.runs_ok { "match" } else { "differ" }
+            sc.correct_runs,
+            sc.true_runs,
+            sc.partial_runs,
+            sc.found_runs
         );
         println!(
             "  false links {:?} at confidence {:.2?}",
@@ -551,6 +561,11 @@ fn sample_network_real_pipeline() {
             );
         }
         if wells > 4 {
+            let r = run_totals.entry(points).or_default();
+            r.0 += sc.correct_runs;
+            r.1 += sc.partial_runs;
+            r.2 += sc.found_runs;
+            r.3 += sc.true_runs;
             let t = totals.entry(points).or_default();
             t.0 += o.found - o.false_links.len();
             t.1 += o.false_links.len();
@@ -605,8 +620,15 @@ fn sample_network_real_pipeline() {
         }
     }
     println!("totals (points -> true found, false, true): {totals:?}");
+    println!("runs (points -> as in the truth, a part of a true run, found, true): {run_totals:?}");
     let (found, _, truth) = totals[&1_000_000];
     assert!(truth == 93 && found >= 90, "1M: {found} of {truth} true links");
+    // at 1M every run found is right as far as it goes (a missed link only splits a run)
+    let (exact, part, found, truth) = run_totals[&1_000_000];
+    assert!(
+        truth == 21 && part == found && exact >= 19,
+        "1M runs: {exact} of {truth} as in the truth, {part} of {found} found a part of one"
+    );
     let (found, false_links, truth) = totals[&40_000];
     assert!(
         truth == 93 && found >= 53 && false_links <= 9,
