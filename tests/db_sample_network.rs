@@ -467,8 +467,8 @@ fn sample_network_links_degrade_gracefully() {
 /// the 93 true ducts of seeds 1–3 found (of the three missed, two are one cable the scan has no
 /// point of: seed 2 W-008/c0, hidden behind the others from the single station; the third, seed 1
 /// W-001/c0:b, was lost on the diagonal of a lane change 3.7 m before its wall); at 40k at least
-/// 53 of 93 and at most 9 false links; the demo's network (seed 1, 4 wells) every one of its 10
-/// (session 34's figures, 90 / 55 with 9 false: a guard against regressions). Runs are scored as
+/// 54 of 93 and at most 9 false links; the demo's network (seed 1, 4 wells) every one of its 10
+/// (session 34's figures, 90 / 57 with 9 false: a guard against regressions). Runs are scored as
 /// the demo scores them (`eval::network::score_network`): at 1M at least 19 of the 21 true runs
 /// come out whole and every run found is a part of a true one (session 34: 5 / 6 / 8 of 6 / 7 / 8;
 /// the two split by the missed links above).
@@ -631,7 +631,7 @@ fn sample_network_real_pipeline() {
     );
     let (found, false_links, truth) = totals[&40_000];
     assert!(
-        truth == 93 && found >= 53 && false_links <= 9,
+        truth == 93 && found >= 54 && false_links <= 9,
         "40k: {found} of {truth} true links, {false_links} false"
     );
 }

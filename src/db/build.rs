@@ -56,7 +56,7 @@ pub const PORT_MAX_WALL_DISTANCE: f64 = 0.25;
 /// duct, e.g. deep in an arm) becomes a port where its straight continuation meets a wall, when that
 /// is at most [`PORT_EXTRAPOLATION`] or, farther, at most [`EXTRAPOLATION_PER_STRAIGHT`] times the
 /// straight stretch seen before the end, and never more than this (plan metres).
-pub const PORT_MAX_EXTRAPOLATION: f64 = 3.5;
+pub const PORT_MAX_EXTRAPOLATION: f64 = 3.6;
 /// A continuation this long (plan metres) needs no more straight evidence than the chord.
 pub const PORT_EXTRAPOLATION: f64 = 2.5;
 /// Arc length of the centreline's last stretch whose chord gives the continuation's direction.
@@ -1019,7 +1019,7 @@ mod tests {
         assert!((p[0] - 0.2).abs() < 1e-9 && (p[1] - 4.0).abs() < 1e-9 && (p[2] + 0.5).abs() < 1e-9);
         assert!((unseen - 3.0).abs() < 1e-9, "{unseen}");
         // beyond the longest continuation: no port
-        let c = cable(0.0, -3.9, 0.4);
+        let c = cable(0.0, -3.9, 0.3);
         assert!(port_position(&ARM, &c, 1, &b_end(&c)).is_none());
     }
 
