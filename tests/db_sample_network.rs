@@ -14,7 +14,7 @@ use export_support::validate;
 use std::collections::{BTreeMap, BTreeSet};
 use wellbim::db::assets::AssetSet;
 use wellbim::db::{Database, Georef, Selection, WellInput};
-use wellbim::eval::network::{canon, match_ports, pair, port_id as port, score_network};
+use wellbim::eval::network::{canon, match_ports, pair, port_id as port, score_network, true_cable};
 use wellbim::georef::{fit_control_points, Crs, FitOptions};
 use wellbim::pipeline::types::{
     AlphaInfo, Cable, CableEnd, Chamber, Reconstruction, Source, RECONSTRUCTION_SCHEMA,
@@ -249,7 +249,7 @@ fn compare(
             pair(f(&l.port_a), f(&l.port_b))
         })
         .collect();
-    let cable_name = |c: &str| rename(&format!("{c}:a")).map(|p| p.trim_end_matches(":a").to_string());
+    let cable_name = |c: &str| true_cable(rename, c);
     let got_runs: BTreeSet<Vec<String>> = a
         .runs
         .iter()

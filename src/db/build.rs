@@ -103,7 +103,7 @@ fn ray_hit(poly: &[[f64; 2]], p: [f64; 2], d: [f64; 2]) -> Option<(f64, usize)> 
 }
 
 /// The centreline's points starting at its end `end` (0: first, else last).
-pub(super) fn from_end(centerline: &[[f64; 3]], end: usize) -> Vec<[f64; 3]> {
+pub(crate) fn from_end(centerline: &[[f64; 3]], end: usize) -> Vec<[f64; 3]> {
     if end == 0 {
         centerline.to_vec()
     } else {
@@ -155,6 +155,15 @@ fn end_chord(centerline: &[[f64; 3]], end: usize, dir: [f64; 3]) -> Option<[f64;
     (c[0] * dir[0] + c[1] * dir[1] + c[2] * dir[2] >= 20f64.to_radians().cos() * norm3(dir)).then_some(c)
 }
 
+/// Distance of `q` from the line through `b` along the unit vector `u`.
+fn off_line(q: [f64; 3], b: [f64; 3], u: [f64; 3]) -> f64 {
+    let v = [q[0] - b[0], q[1] - b[1], q[2] - b[2]];
+    let along = v[0] * u[0] + v[1] * u[1] + v[2] * u[2];
+    (v[0] * v[0] + v[1] * v[1] + v[2] * v[2] - along * along)
+        .max(0.0)
+        .sqrt()
+}
+
 /// Length of the straight stretch before a cable end: how far back along the chord line `c` (unit,
 /// pointing out of the end) the centreline stays within [`STRAIGHT_TOLERANCE`] of that line.
 fn straight_before_end(centerline: &[[f64; 3]], end: usize, c: [f64; 3]) -> f64 {
@@ -164,14 +173,10 @@ fn straight_before_end(centerline: &[[f64; 3]], end: usize, c: [f64; 3]) -> f64 
     };
     let mut back = 0.0;
     for q in &pts[1..] {
-        let v = [q[0] - p0[0], q[1] - p0[1], q[2] - p0[2]];
-        let along = v[0] * c[0] + v[1] * c[1] + v[2] * c[2];
-        let off = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2] - along * along)
-            .max(0.0)
-            .sqrt();
-        if off > STRAIGHT_TOLERANCE {
+        if off_line(*q, p0, c) > STRAIGHT_TOLERANCE {
             break;
         }
+        let along = (q[0] - p0[0]) * c[0] + (q[1] - p0[1]) * c[1] + (q[2] - p0[2]) * c[2];
         back = f64::max(back, -along);
     }
     back
@@ -282,13 +287,6 @@ fn unhooked_port(contour: &[[f64; 2]], centerline: &[[f64; 3]], end: usize) -> O
                 pts[i][2] - pts[i - 1][2],
             ]);
     }
-    let off = |q: [f64; 3], b: [f64; 3], u: [f64; 3]| {
-        let v = [q[0] - b[0], q[1] - b[1], q[2] - b[2]];
-        let along = v[0] * u[0] + v[1] * u[1] + v[2] * u[2];
-        (v[0] * v[0] + v[1] * v[1] + v[2] * v[2] - along * along)
-            .max(0.0)
-            .sqrt()
-    };
     for i in 1..pts.len() {
         let h = s[i];
         if h < HOOK_SPAN[0] {
@@ -309,13 +307,13 @@ fn unhooked_port(contour: &[[f64; 2]], centerline: &[[f64; 3]], end: usize) -> O
             .iter()
             .zip(&s[i..])
             .take_while(|(_, &sj)| sj <= h + HOOK_STRAIGHT)
-            .all(|(q, _)| off(*q, base, u) <= HOOK_STRAIGHTNESS);
+            .all(|(q, _)| off_line(*q, base, u) <= HOOK_STRAIGHTNESS);
         if !straight {
             continue;
         }
         // the first stretch back from the end that is straight: the end either lies on its line
         // (no hook) or is a hook
-        if off(tip, base, u) < HOOK_OFFSET {
+        if off_line(tip, base, u) < HOOK_OFFSET {
             return None;
         }
         // the line from the stretch's part away from the hook (its start may lie a step into it)

@@ -13,6 +13,7 @@ pub mod geom;
 mod network;
 pub mod topology;
 
+pub(crate) use build::from_end;
 pub use build::{
     boundary_distance, centroid, georeference, point_in_polygon, polygon_distance, port_name, scan_ports,
     Georef, ScanPort, WellInput, WellRecord, PORT_MAX_EXTRAPOLATION, PORT_MAX_WALL_DISTANCE,

@@ -79,23 +79,25 @@ pub fn match_ports(well: &str, rec: &Reconstruction, truth: &Truth) -> BTreeMap<
 
 /// The points of `centerline` within arc length `span` of its end `end` (0: first, else last).
 fn last_stretch(centerline: &[[f64; 3]], end: usize, span: f64) -> Vec<[f64; 3]> {
-    let mut pts: Vec<[f64; 3]> = Vec::new();
+    let pts = crate::db::from_end(centerline, end);
     let mut acc = 0.0;
-    let ordered: Box<dyn Iterator<Item = &[f64; 3]>> = if end == 0 {
-        Box::new(centerline.iter())
-    } else {
-        Box::new(centerline.iter().rev())
-    };
-    for q in ordered {
-        if let Some(last) = pts.last() {
-            acc += d3(*last, *q);
-            if acc > span {
-                break;
-            }
+    let mut n = pts.len().min(1);
+    while n < pts.len() {
+        acc += d3(pts[n - 1], pts[n]);
+        if acc > span {
+            break;
         }
-        pts.push(*q);
+        n += 1;
     }
-    pts
+    pts[..n].to_vec()
+}
+
+/// The true cable (`well/cable`) a pipeline cable `cable` (`well/C…`) is, by either of its ends'
+/// true port names (`port_name`: pipeline port id → true port id); None when neither matched.
+pub fn true_cable(port_name: impl Fn(&str) -> Option<String>, cable: &str) -> Option<String> {
+    port_name(&format!("{cable}:a"))
+        .or_else(|| port_name(&format!("{cable}:b")))
+        .map(|p| p[..p.rfind(':').unwrap_or(p.len())].to_string())
 }
 
 fn match_cable_ends(well: &str, cables: &[Cable], truth: &[TruthCable]) -> BTreeMap<String, String> {
@@ -227,13 +229,7 @@ pub fn score_network(
         })
         .collect();
     // a pipeline cable is its true cable when one of its ends was matched
-    let cable = |c: &str| {
-        ports
-            .get(&format!("{c}:a"))
-            .or_else(|| ports.get(&format!("{c}:b")))
-            .map(|p| p[..p.rfind(':').unwrap_or(p.len())].to_string())
-            .unwrap_or_else(|| format!("?{c}"))
-    };
+    let cable = |c: &str| true_cable(|p| ports.get(p).cloned(), c).unwrap_or_else(|| format!("?{c}"));
     let found_runs: Vec<Vec<String>> = assets
         .runs
         .iter()
