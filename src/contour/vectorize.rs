@@ -302,11 +302,35 @@ fn refit_one(p: &mut Prim, l: &[[f64; 2]]) {
             if let Some(nc) = fit_circle_robust(&p.support, NOISE_FLOOR) {
                 if nc.r < 2.0 * c.r && nc.r > 0.5 * c.r && norm(sub(nc.c, c.c)) < 0.5 * c.r {
                     p.geom = Geom::Arc(nc, ccw);
+                    return;
+                }
+            }
+            // The outline bowed along an unseen strip of floor in front of a straight wall: the
+            // wall points refit no circle like the outline's, and lie on a line far closer than on
+            // that circle. The piece is that wall's line.
+            if p.walls >= STRAIGHT_ARC_SUPPORT {
+                let ends = piece_points(l, p.s, p.len);
+                let chord = match (ends.first(), ends.last()) {
+                    (Some(a), Some(b)) => sub(*b, *a),
+                    _ => return,
+                };
+                if let Some(nl) = fit_line_robust(&p.support, chord, NOISE_FLOOR) {
+                    if STRAIGHT_ARC_RATIO * line_sigma(&nl, &p.support).max(NOISE_FLOOR)
+                        < circle_sigma(&c, &p.support)
+                    {
+                        p.geom = Geom::Line(nl);
+                    }
                 }
             }
         }
     }
 }
+
+/// Wall points an arc needs before its points can show it is a straight wall ([`refit_one`]).
+const STRAIGHT_ARC_SUPPORT: usize = 30;
+/// How many times closer to a line than to its circle an arc's wall points must lie to make it
+/// that line ([`refit_one`]).
+const STRAIGHT_ARC_RATIO: f64 = 2.0;
 
 /// Merges neighbouring lines that are one wall (angle below 2°, offset below `tol`).
 fn merge_collinear(prims: &mut Vec<Prim>, l: &[[f64; 2]], tol: f64) {
@@ -1984,6 +2008,47 @@ mod tests {
         let along = on_circle(c.c, c.r, 0.0, 270.0, 100);
         assert_eq!(arc_coverage(&c, start, 1.5 * PI, &along), 1.0);
         assert_eq!(arc_coverage(&c, start, 0.0, &along), 0.0);
+    }
+
+    /// An arc of the outline (R 0.2 m, bowing 6.8 cm inward over 0.3 m, where the floor in front of
+    /// the wall was unseen) over wall points on a straight line: the piece becomes that line. Over
+    /// wall points on its circle it stays the arc.
+    #[test]
+    fn an_arc_over_a_straight_wall_is_the_wall() {
+        let c = Circle {
+            c: [0.15, -0.132],
+            r: 0.2,
+        };
+        let a0 = (0.0f64 - c.c[1]).atan2(0.0 - c.c[0]);
+        let a1 = (0.0f64 - c.c[1]).atan2(0.3 - c.c[0]);
+        let l = on_circle(c.c, c.r, a0.to_degrees(), a1.to_degrees(), 9);
+        let arc = |support: Vec<[f64; 2]>| Prim {
+            s: 0,
+            len: 8,
+            geom: Geom::Arc(c, false),
+            walls: support.len(),
+            seen: support.len(),
+            support,
+            fillet: false,
+        };
+        let wall: Vec<[f64; 2]> = (0..60).map(|k| [0.005 * k as f64, jitter(k)]).collect();
+        let mut p = arc(wall);
+        refit_one(&mut p, &l);
+        let Geom::Line(line) = p.geom else {
+            panic!("still an arc: {:?}", p.geom)
+        };
+        assert!(
+            line.d[1].abs() < 0.01 && line.side([0.15, 0.0]).abs() < 0.002,
+            "{line:?}"
+        );
+        let curved: Vec<[f64; 2]> = on_circle(c.c, c.r, a0.to_degrees(), a1.to_degrees(), 60)
+            .into_iter()
+            .enumerate()
+            .map(|(k, q)| [q[0], q[1] + jitter(k)])
+            .collect();
+        let mut p = arc(curved);
+        refit_one(&mut p, &l);
+        assert!(matches!(p.geom, Geom::Arc(..)), "{:?}", p.geom);
     }
 
     #[test]
