@@ -309,11 +309,7 @@ fn refit_one(p: &mut Prim, l: &[[f64; 2]]) {
             // wall points refit no circle like the outline's, and lie on a line far closer than on
             // that circle. The piece is that wall's line.
             if p.walls >= STRAIGHT_ARC_SUPPORT {
-                let ends = piece_points(l, p.s, p.len);
-                let chord = match (ends.first(), ends.last()) {
-                    (Some(a), Some(b)) => sub(*b, *a),
-                    _ => return,
-                };
+                let chord = sub(l[(p.s + p.len) % l.len()], l[p.s % l.len()]);
                 if let Some(nl) = fit_line_robust(&p.support, chord, NOISE_FLOOR) {
                     if STRAIGHT_ARC_RATIO * line_sigma(&nl, &p.support).max(NOISE_FLOOR)
                         < circle_sigma(&c, &p.support)
