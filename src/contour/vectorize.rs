@@ -432,14 +432,33 @@ fn merge_consistent(prims: &mut Vec<Prim>, l: &[[f64; 2]], max_r: f64) {
                 let thin_short = |p: &Prim, o: &Prim| {
                     rough_len(p, l) < 2.0 * LONG && density(p) < THIN_STRETCH * density(o)
                 };
-                let max_turn = if skip == 0 && (thin_short(a, b) || thin_short(b, a)) {
+                // Nor has a stub below LONG / 2, however well scanned: it may turn by as much when
+                // its points lie on its neighbour's own line (cross-s329: 14 points on 5 cm, 13.5°
+                // off the 19 cm piece before a corner, whose line they lie on within 0.2 mm; the
+                // chords of a rounded corner have their points on their own lines).
+                let stub_on = |p: &Prim, o: &Prim, lo: &Line| {
+                    rough_len(p, l) < 0.5 * LONG
+                        && share_within(lo, &p.support, wall_band(line_sigma(lo, &o.support))) >= 0.7
+                };
+                let max_turn = if skip == 0
+                    && (thin_short(a, b) || thin_short(b, a) || stub_on(a, b, &lb) || stub_on(b, a, &la))
+                {
                     25f64
                 } else {
                     10f64
                 };
+                // Side by side, two short pieces may make a wall's length together (cross-s329: the
+                // last 0.28 m of a wall before a corner, as 9 and 19 cm pieces); the points decide.
+                let reach = |a: &Prim, b: &Prim| {
+                    if skip == 0 {
+                        rough_len(a, l) + rough_len(b, l)
+                    } else {
+                        rough_len(a, l).max(rough_len(b, l))
+                    }
+                };
                 if a.walls < MIN_SUPPORT
                     || b.walls < MIN_SUPPORT
-                    || rough_len(a, l).max(rough_len(b, l)) < LONG
+                    || reach(a, b) < LONG
                     || dot(la.d, lb.d) < max_turn.to_radians().cos()
                 {
                     continue;
@@ -981,6 +1000,9 @@ fn corners_pass(prims: Vec<Prim>, l: &[[f64; 2]], walls: &[[f64; 2]], tol: f64, 
     // would make cuts the wall's real corner (cross-s13 at 5 mm: 24 points of a bracket post 1 cm
     // in front of a wall's last 0.28 m turned its line by 8°, and the corner with the end wall
     // was cut by a 0.3 m chord, 4.2 cm off). A real wall turning by 10° over 0.3 m ends 5 cm in.
+    // Up to 4 LONG when it is as thinly scanned as a stretch that joins its wall (THIN_STRETCH):
+    // the wall unseen and only clutter before it (cross-s330: 11 points 3 cm in front of an arm's
+    // last 0.43 m, against 240 per metre on the rest of the wall; its corner was 3.2 cm in).
     let inner_sign = inner_sign(l);
     let longs: Vec<usize> = (0..n).filter(|i| long[*i]).collect();
     let m = longs.len();
@@ -988,14 +1010,17 @@ fn corners_pass(prims: Vec<Prim>, l: &[[f64; 2]], walls: &[[f64; 2]], tol: f64, 
         .filter(|&k| {
             let i = longs[k];
             m > 3
-                && lens[i] < 2.0 * LONG
+                && lens[i] < 4.0 * LONG
                 && [longs[(k + m - 1) % m], longs[(k + 1) % m]].iter().any(|&j| {
                     let Geom::Line(lj) = prims[j].geom else {
                         return false;
                     };
                     let band = wall_band(line_sigma(&lj, &prims[j].support));
                     let depth = |q: &[f64; 2]| inner_sign * lj.side(*q);
+                    let thin = (prims[i].walls as f64 / lens[i].max(1e-9))
+                        < THIN_STRETCH * prims[j].walls as f64 / lens[j].max(1e-9);
                     lens[j] > lens[i]
+                        && (lens[i] < 2.0 * LONG || thin)
                         && piece_points(l, prims[i].s, prims[i].len)
                             .iter()
                             .all(|q| (-tol..=CLUTTER_DEPTH).contains(&depth(q)))
@@ -2294,5 +2319,156 @@ mod tests {
         let before = rounded.len();
         join_step_fragments(&mut rounded, &l, 1.0);
         assert_eq!(rounded.len(), before);
+    }
+
+    /// An outline along `corners` (closed) in 2 cm steps, and the index where each side starts.
+    fn outline_of(corners: &[[f64; 2]]) -> (Vec<[f64; 2]>, Vec<usize>) {
+        let mut l = Vec::new();
+        let mut starts = Vec::new();
+        for k in 0..corners.len() {
+            let (a, b) = (corners[k], corners[(k + 1) % corners.len()]);
+            let n = (metrics::dist(a, b) / 0.02).round().max(1.0) as usize;
+            starts.push(l.len());
+            l.extend((0..n).map(|j| {
+                let t = j as f64 / n as f64;
+                [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])]
+            }));
+        }
+        starts.push(l.len());
+        (l, starts)
+    }
+
+    /// A line piece over `len` outline steps from `s`, supported by `n` wall points from `a` to
+    /// `b` (±1 mm), its line fitted to them or turned by `tilt_deg`.
+    fn wall_piece(s: usize, len: usize, a: [f64; 2], b: [f64; 2], n: usize, tilt_deg: f64) -> Prim {
+        let d = sub(b, a);
+        let (u, v) = (
+            [d[0] / norm(d), d[1] / norm(d)],
+            [-d[1] / norm(d), d[0] / norm(d)],
+        );
+        let support: Vec<[f64; 2]> = (0..n)
+            .map(|k| {
+                let t = (k as f64 + 0.5) / n as f64;
+                [
+                    a[0] + t * d[0] + jitter(k) * v[0],
+                    a[1] + t * d[1] + jitter(k) * v[1],
+                ]
+            })
+            .collect();
+        let t = tilt_deg.to_radians();
+        let dir = [u[0] * t.cos() - u[1] * t.sin(), u[0] * t.sin() + u[1] * t.cos()];
+        Prim {
+            s,
+            len,
+            geom: Geom::Line(Line {
+                p: support[n / 2],
+                d: dir,
+            }),
+            walls: n,
+            seen: n,
+            support,
+            fillet: false,
+        }
+    }
+
+    /// 60k cross-s329: the last 0.28 m of a wall before a corner came out as a 5 cm stub and a
+    /// 19 cm piece, too short for either to be a wall and 13.5° apart (the stub's 14 points give
+    /// it no direction, though they lie on the other piece's line). A fillet tangent to the stub
+    /// was 6.6 cm off. The stub's points decide: on its neighbour's line it joins it; on a line
+    /// of its own (a chord of a rounded corner, 60k cross-s16 at 5 mm) it does not.
+    #[test]
+    fn a_stub_on_its_neighbours_line_joins_it() {
+        let corners = [
+            [0.0, 0.0],
+            [2.0, 0.0],
+            [2.0, 0.26],
+            [3.0, 0.26],
+            [3.0, 1.5],
+            [0.0, 1.5],
+        ];
+        let (l, st) = outline_of(&corners);
+        let side = |k: usize, n: usize| {
+            wall_piece(st[k], st[k + 1] - st[k], corners[k], corners[(k + 1) % 6], n, 0.0)
+        };
+        // the wall x = 2 from y = 0 to 0.26: a 4-step stub (8 cm) and a 9-step piece (18 cm)
+        let stub_len = 4;
+        let make = |stub_on_line: bool| -> Vec<Prim> {
+            let stub = if stub_on_line {
+                wall_piece(st[1], stub_len, [2.0, 0.0], [2.0, 0.08], 14, 13.5)
+            } else {
+                // its points on a line 18° off the wall, as a chord of a rounded corner has them
+                let t = 18f64.to_radians();
+                wall_piece(
+                    st[1],
+                    stub_len,
+                    [2.0, 0.0],
+                    [2.0 - 0.08 * t.sin(), 0.08 * t.cos()],
+                    14,
+                    0.0,
+                )
+            };
+            let rest = wall_piece(
+                st[1] + stub_len,
+                st[2] - st[1] - stub_len,
+                [2.0, 0.08],
+                [2.0, 0.26],
+                60,
+                0.0,
+            );
+            vec![side(0, 500), stub, rest, side(2, 250), side(3, 300), side(4, 750)]
+        };
+        let mut on = make(true);
+        merge_consistent(&mut on, &l, 1.0);
+        assert_eq!(on.len(), 5, "the stub joined the wall");
+        let joined: Vec<&Prim> = on.iter().filter(|p| p.s == st[1]).collect();
+        assert_eq!(joined.len(), 1);
+        assert_eq!(joined[0].len, st[2] - st[1]);
+        let Geom::Line(line) = joined[0].geom else {
+            panic!("the wall is a line")
+        };
+        assert!(
+            line.d[0].abs() < 0.01 && line.side([2.0, 0.14]).abs() < 0.002,
+            "{line:?}"
+        );
+        let mut off = make(false);
+        merge_consistent(&mut off, &l, 1.0);
+        assert_eq!(off.len(), 6, "a stub on a line of its own stays");
+    }
+
+    /// 60k cross-s330: an arm's side wall whose last 0.43 m (to the arm's end wall) holds only 11
+    /// points, all of them clutter 3 cm in front of it, the wall itself unseen there. That part
+    /// was taken for a wall of its own, and the corner with the end wall was 3 cm in. Sparse,
+    /// parallel and in front of a longer wall, it is that wall with clutter before it.
+    #[test]
+    fn a_thin_part_in_front_of_a_wall_is_that_wall() {
+        let corners = [
+            [0.0, 0.0],
+            [3.0, 0.0],
+            [3.0, 0.97],
+            [2.55, 0.97],
+            [2.55, 1.0],
+            [0.0, 1.0],
+        ];
+        let (l, st) = outline_of(&corners);
+        let prims = vec![
+            wall_piece(st[0], st[1] - st[0], [0.0, 0.0], [3.0, 0.0], 750, 0.0),
+            wall_piece(st[1], st[2] - st[1], [3.0, 0.0], [3.0, 0.97], 250, 0.0),
+            // 11 points of clutter 3 cm in front of the wall's last 0.45 m
+            wall_piece(st[2], st[3] - st[2], [2.95, 0.97], [2.6, 0.97], 11, 0.0),
+            wall_piece(st[3], st[5] - st[3], [2.55, 1.0], [0.0, 1.0], 640, 0.0),
+            wall_piece(st[5], l.len() - st[5], [0.0, 1.0], [0.0, 0.0], 250, 0.0),
+        ];
+        let walls: Vec<[f64; 2]> = prims.iter().flat_map(|p| p.support.iter().copied()).collect();
+        let mut out = corners_pass(prims, &l, &walls, 0.02, 1.0);
+        let segs = build(&mut out, &l, &walls, 0.02).expect("a closed outline");
+        let corner = segs
+            .iter()
+            .map(|s| s.start())
+            .min_by(|a, b| metrics::dist(*a, [3.0, 1.0]).total_cmp(&metrics::dist(*b, [3.0, 1.0])))
+            .unwrap();
+        assert!(
+            metrics::dist(corner, [3.0, 1.0]) < 0.005,
+            "{corner:?} in {segs:?}"
+        );
     }
 }
