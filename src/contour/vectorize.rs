@@ -1516,9 +1516,10 @@ fn square_up(prims: &mut [Prim]) {
 
 /// Largest turn (degrees) of a wall line onto the chamber's main directions in [`square_up`]. It
 /// was 3: at 5 mm noise, 60k cross-s12's thinly scanned wall (31 points on 0.8 m) is turned 3.5°
-/// by clutter, 4.0 cm off at its corner (2.25 cm squared). 4 changed nothing else of 1048 wells;
-/// 5 moved one more well, by less than a millimetre.
-const SQUARE_DEG: f64 = 4.0;
+/// by clutter, 4.0 cm off at its corner (2.25 cm squared). 4 changed nothing else of 1048 wells.
+/// It was 4 until 60k corner-s411's wall of 52 points in sparse clumps stood 4.1° off and cut its
+/// corner (3.8 → 0.11 cm); 5 moved one other of 1320 wells, by less than 0.1 mm.
+const SQUARE_DEG: f64 = 5.0;
 
 fn build(
     prims: &mut [Prim],
@@ -2179,6 +2180,23 @@ mod tests {
             let off = wall.side([x, 1.0]).abs();
             assert!(off < 0.002, "{off} m off the wall at x = {x}");
         }
+        // a sparse wall's line 4.5° off (60k corner-s411: 4.1°, from 52 points in clumps)
+        let mut far = line_prim([2.0, 1.0], [0.0, 1.0], 60);
+        let t = (180f64 + 4.5).to_radians();
+        far.geom = Geom::Line(Line {
+            p: [1.0, 1.0],
+            d: [t.cos(), t.sin()],
+        });
+        let mut prims = square.clone();
+        prims.push(far);
+        square_up(&mut prims);
+        let Geom::Line(wall) = prims[3].geom else {
+            panic!("a line stays a line")
+        };
+        assert!(
+            cross(wall.d, [-1.0, 0.0]).abs() < 0.05f64.to_radians().sin(),
+            "{wall:?}"
+        );
         let mut prims = square;
         prims.push(skew);
         square_up(&mut prims);
