@@ -2357,7 +2357,7 @@ mod tests {
     }
 
     /// A line piece over `len` outline steps from `s`, supported by `n` wall points from `a` to
-    /// `b` (±1 mm), its line fitted to them or turned by `tilt_deg`.
+    /// `b` (±1 mm); its line runs through their middle point along `a`→`b` turned by `tilt_deg`.
     fn wall_piece(s: usize, len: usize, a: [f64; 2], b: [f64; 2], n: usize, tilt_deg: f64) -> Prim {
         let d = sub(b, a);
         let (u, v) = (
@@ -2389,10 +2389,10 @@ mod tests {
         }
     }
 
-    /// 60k cross-s329: the last 0.28 m of a wall before a corner came out as a 5 cm stub and a
-    /// 19 cm piece, too short for either to be a wall and 13.5° apart (the stub's 14 points give
-    /// it no direction, though they lie on the other piece's line). A fillet tangent to the stub
-    /// was 6.6 cm off. The stub's points decide: on its neighbour's line it joins it; on a line
+    /// 60k cross-s329: the last 0.28 m of a wall before a corner came out as a 9 cm stub (its
+    /// points on 5 cm) and a 19 cm piece, too short for either to be a wall and 13.5° apart (the
+    /// stub's 14 points give it no direction, though they lie on the other piece's line). A
+    /// fillet tangent to the stub was 6.6 cm off. The stub's points decide: on its neighbour's line it joins it; on a line
     /// of its own (a chord of a rounded corner, 60k cross-s16 at 5 mm) it does not.
     #[test]
     fn a_stub_on_its_neighbours_line_joins_it() {
