@@ -449,16 +449,14 @@ fn merge_consistent(prims: &mut Vec<Prim>, l: &[[f64; 2]], max_r: f64) {
                 };
                 // Side by side, two short pieces may make a wall's length together (cross-s329: the
                 // last 0.28 m of a wall before a corner, as 9 and 19 cm pieces); the points decide.
-                let reach = |a: &Prim, b: &Prim| {
-                    if skip == 0 {
-                        rough_len(a, l) + rough_len(b, l)
-                    } else {
-                        rough_len(a, l).max(rough_len(b, l))
-                    }
+                let reach = if skip == 0 {
+                    rough_len(a, l) + rough_len(b, l)
+                } else {
+                    rough_len(a, l).max(rough_len(b, l))
                 };
                 if a.walls < MIN_SUPPORT
                     || b.walls < MIN_SUPPORT
-                    || reach(a, b) < LONG
+                    || reach < LONG
                     || dot(la.d, lb.d) < max_turn.to_radians().cos()
                 {
                     continue;
@@ -2392,8 +2390,9 @@ mod tests {
     /// 60k cross-s329: the last 0.28 m of a wall before a corner came out as a 9 cm stub (its
     /// points on 5 cm) and a 19 cm piece, too short for either to be a wall and 13.5° apart (the
     /// stub's 14 points give it no direction, though they lie on the other piece's line). A
-    /// fillet tangent to the stub was 6.6 cm off. The stub's points decide: on its neighbour's line it joins it; on a line
-    /// of its own (a chord of a rounded corner, 60k cross-s16 at 5 mm) it does not.
+    /// fillet tangent to the stub was 6.6 cm off. The stub's points decide: on its neighbour's
+    /// line it joins it; on a line of its own (a chord of a rounded corner, 60k cross-s16 at 5 mm)
+    /// it does not.
     #[test]
     fn a_stub_on_its_neighbours_line_joins_it() {
         let corners = [
@@ -2406,7 +2405,14 @@ mod tests {
         ];
         let (l, st) = outline_of(&corners);
         let side = |k: usize, n: usize| {
-            wall_piece(st[k], st[k + 1] - st[k], corners[k], corners[(k + 1) % 6], n, 0.0)
+            wall_piece(
+                st[k],
+                st[k + 1] - st[k],
+                corners[k],
+                corners[(k + 1) % corners.len()],
+                n,
+                0.0,
+            )
         };
         // the wall x = 2 from y = 0 to 0.26: a 4-step stub (8 cm) and a 9-step piece (18 cm)
         let stub_len = 4;
