@@ -481,6 +481,25 @@ fn merge_consistent(prims: &mut Vec<Prim>, l: &[[f64; 2]], max_r: f64) {
                 if !fits(a, b) || !fits(b, a) || curved(&line, &both, max_r) {
                     continue;
                 }
+                // A notch is something in front of the wall (a cable, a bracket, a shadow the floor
+                // outline retreats around), never a wall seen behind the line: a skipped piece with
+                // most of its wall points beyond it makes the line a chord in front of that wall
+                // (5 mm tee-s424: an arm's end wall, 134 points on 0.4 m, skipped between a clump at
+                // the end of the long wall beside it and the end wall's far part; the chord cut the
+                // corner by 17.8 cm).
+                let behind = (1..=skip).any(|k| {
+                    let p = &prims[(i + k) % n];
+                    p.walls >= MIN_SUPPORT
+                        && p.support
+                            .iter()
+                            .filter(|q| inner_sign * line.side(**q) < -band)
+                            .count()
+                            * 2
+                            > p.support.len()
+                });
+                if behind {
+                    continue;
+                }
                 // Beyond the ordinary notch, only an unseen or thinly scanned stretch: the floor
                 // outline retreats into the chamber (every vertex on the chamber's side of the
                 // wall, within its band) because no station saw the floor or the wall there, or
@@ -2494,5 +2513,34 @@ mod tests {
             metrics::dist(corner, [3.0, 1.0]) < 0.005,
             "{corner:?} in {segs:?}"
         );
+    }
+
+    /// 5 mm tee-s424: an arm's end wall, well scanned in its middle, between a clump at the end of
+    /// the long wall beside it and the end wall's far part; a line through those two passed 5 cm in
+    /// front of the wall, and the notch rule skipped the wall between them as if it were a cable.
+    /// Wall points behind the line make it no notch; in front of it (a cable, a bracket) they do.
+    #[test]
+    fn a_wall_behind_a_notch_is_no_notch() {
+        let corners = [[0.0, 0.0], [3.0, 0.0], [3.0, 1.5], [0.0, 1.5]];
+        let (l, st) = outline_of(&corners);
+        let (a_end, b_end) = (st[1] + 15, st[1] + 45);
+        let make = |middle_x: f64| -> Vec<Prim> {
+            vec![
+                wall_piece(st[0], st[1] - st[0], [0.0, 0.0], [3.0, 0.0], 750, 0.0),
+                wall_piece(st[1], a_end - st[1], [2.95, 0.0], [2.95, 0.3], 40, 0.0),
+                wall_piece(a_end, b_end - a_end, [middle_x, 0.3], [middle_x, 0.9], 150, 0.0),
+                wall_piece(b_end, st[2] - b_end, [2.95, 0.9], [2.95, 1.5], 80, 0.0),
+                wall_piece(st[2], st[3] - st[2], [3.0, 1.5], [0.0, 1.5], 750, 0.0),
+                wall_piece(st[3], l.len() - st[3], [0.0, 1.5], [0.0, 0.0], 375, 0.0),
+            ]
+        };
+        let mut behind = make(3.0);
+        merge_consistent(&mut behind, &l, 1.0);
+        assert_eq!(behind.len(), 6, "the wall behind the line stays a wall");
+        let mut in_front = make(2.9);
+        merge_consistent(&mut in_front, &l, 1.0);
+        assert_eq!(in_front.len(), 4, "clutter in front is a notch: one wall");
+        let joined = in_front.iter().find(|p| p.s == st[1]).expect("the joined wall");
+        assert_eq!(joined.len, st[2] - st[1]);
     }
 }
