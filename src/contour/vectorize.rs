@@ -910,11 +910,31 @@ fn typical_density(prims: &[Prim], l: &[[f64; 2]]) -> f64 {
 }
 
 /// Noise band of the corner between lines `la` and `lb` (fitted to `sa` and `sb`): 1.5 `tol`, or
-/// 4 robust sigmas of either line's wall points when wider.
+/// 4 robust sigmas of either line's wall points when wider ([`clean_sigma`]).
 fn corner_band(tol: f64, la: &Line, sa: &[[f64; 2]], lb: &Line, sb: &[[f64; 2]]) -> f64 {
     (1.5 * tol)
-        .max(4.0 * spread_sigma(la, sa))
-        .max(4.0 * spread_sigma(lb, sb))
+        .max(4.0 * clean_sigma(la, sa))
+        .max(4.0 * clean_sigma(lb, sb))
+}
+
+/// Robust standard deviation of `pts` about `line`, from the cleaner of its two sides: the
+/// deviations about their median on each side are read apart, and the smaller spread is the
+/// noise. What is not noise lies on one side: a fillet's start on the turn's side (60k tee-s415 at
+/// 5 mm: 114 of a thinly scanned wall's 147 points within 0.2 m of a rounded reflex corner, 33 of
+/// them 3 cm out; the two-sided 5.1 cm band left the 0.25 m fillet 12 candidates on 20 % of its
+/// sweep, and the corner was drawn sharp, 8.6 cm off), clutter on the chamber's side. Both sides
+/// need [`MIN_SUPPORT`] points, else it is [`spread_sigma`].
+fn clean_sigma(line: &Line, pts: &[[f64; 2]]) -> f64 {
+    let mut d: Vec<f64> = pts.iter().map(|p| line.side(*p)).collect();
+    if d.is_empty() {
+        return 0.0;
+    }
+    let m = super::grid::quantile(&mut d, 0.5);
+    let (mut lo, mut hi): (Vec<f64>, Vec<f64>) = d.iter().map(|x| x - m).partition(|x| *x < 0.0);
+    if lo.len() < MIN_SUPPORT || hi.len() < MIN_SUPPORT {
+        return spread_sigma(line, pts);
+    }
+    1.4826 * mad(&mut lo).min(mad(&mut hi))
 }
 
 /// Corners between long walls: the short pieces between two long lines are replaced by a fillet
@@ -2542,5 +2562,32 @@ mod tests {
         assert_eq!(in_front.len(), 4, "clutter in front is a notch: one wall");
         let joined = in_front.iter().find(|p| p.s == st[1]).expect("the joined wall");
         assert_eq!(joined.len, st[2] - st[1]);
+    }
+
+    /// A wall's points beside a rounded corner: 50 on the wall (±2 mm), 100 more on the first 30°
+    /// of a 0.34 m fillet, which bends 4.6 cm away from the line to one side. The two-sided robust
+    /// spread counts much of the fillet as noise; the clean side shows about the wall's own.
+    #[test]
+    fn clean_sigma_reads_the_side_without_the_fillet() {
+        let noise = |k: usize| 0.002 * ((k * 37 % 19) as f64 / 9.0 - 1.0);
+        let mut pts: Vec<[f64; 2]> = (0..50).map(|k| [-0.6 + k as f64 * 0.012, noise(k)]).collect();
+        let fillet = on_circle([0.0, 0.34], 0.34, -90.0, -60.0, 100);
+        pts.extend(
+            fillet
+                .iter()
+                .enumerate()
+                .map(|(k, q)| [q[0], q[1] + noise(k + 50)]),
+        );
+        let line = Line {
+            p: [0.0, 0.0],
+            d: [1.0, 0.0],
+        };
+        let (two, clean) = (spread_sigma(&line, &pts), clean_sigma(&line, &pts));
+        assert!(two > 0.005, "{two}");
+        assert!(clean < 0.0025, "{clean}");
+        // Noise alone reads about the same both ways.
+        let wall = &pts[..50];
+        let (two, clean) = (spread_sigma(&line, wall), clean_sigma(&line, wall));
+        assert!(clean > 0.75 * two && clean <= two, "{clean} {two}");
     }
 }
