@@ -1072,6 +1072,26 @@ fn corners_pass(prims: Vec<Prim>, l: &[[f64; 2]], walls: &[[f64; 2]], tol: f64, 
     for i in part_of_wall {
         long[i] = false;
     }
+    // A short long wall between two long walls that meet at an angle is a chord of their rounded
+    // corner when the fillet tangent to both, fitted to the wall points in the turn, passes through
+    // its points as closely as its own line does: at 5 mm noise a 0.23 m chord of a 0.34 m fillet
+    // bends by 1.1 cm, too little for its own points to show it ([`curved`]), and it stood as a
+    // wall with a sharp corner at each end (60k corner-s414 at 5 mm, read as irregular, 3.4 cm).
+    let longs: Vec<usize> = (0..n).filter(|i| long[*i]).collect();
+    let m = longs.len();
+    let mut chord_before = false;
+    for k in 0..m {
+        let (a, i, b) = (longs[(k + m - 1) % m], longs[k], longs[(k + 1) % m]);
+        let last_wraps = k + 1 == m && !long[longs[0]];
+        chord_before = m > 3
+            && !chord_before
+            && !last_wraps
+            && lens[i] < CHORD_LEN
+            && chord_of_fillet(&prims, l, (a, i, b), tol);
+        if chord_before {
+            long[i] = false;
+        }
+    }
     if long.iter().filter(|x| **x).count() < 3 {
         return prims;
     }
@@ -1232,6 +1252,56 @@ fn corners_pass(prims: Vec<Prim>, l: &[[f64; 2]], walls: &[[f64; 2]], tol: f64, 
         }
     }
     out
+}
+
+/// Longest long wall that may be a chord of a rounded corner between its two neighbours
+/// ([`corners_pass`], [`chord_of_fillet`]).
+const CHORD_LEN: f64 = 3.0 * LONG;
+
+/// Whether long wall `i` is a chord of the rounded corner between long walls `a` and `b` (the
+/// long walls before and after it): all three lines, `i` turning part of the way from `a` to `b`,
+/// and the fillet tangent to `a` and `b`, fitted to the wall points inside their turn, holding
+/// 70 % of `i`'s wall points within the corner's noise band and fitting them at least as closely
+/// as `i`'s own line (a chamfer, a short straight wall across the corner, fits its line better).
+fn chord_of_fillet(prims: &[Prim], l: &[[f64; 2]], (a, i, b): (usize, usize, usize), tol: f64) -> bool {
+    let (Geom::Line(la), Geom::Line(li), Geom::Line(lb)) = (prims[a].geom, prims[i].geom, prims[b].geom)
+    else {
+        return false;
+    };
+    let Some(corner) = la.intersect(&lb, 10f64.to_radians().sin()) else {
+        return false;
+    };
+    let turn = cross(la.d, lb.d).signum();
+    if cross(la.d, li.d) * turn <= 0.0 || cross(li.d, lb.d) * turn <= 0.0 {
+        return false;
+    }
+    let far_a = metrics::dist(l[prims[a].s % l.len()], corner);
+    let far_b = metrics::dist(l[(prims[b].s + prims[b].len) % l.len()], corner);
+    let reach = (0.9 * far_a.min(far_b)).min(0.8);
+    let off = corner_band(tol, &la, &prims[a].support, &lb, &prims[b].support);
+    let n = prims.len();
+    let cand: Vec<[f64; 2]> = (0..=(b + n - a) % n)
+        .map(|k| &prims[(a + k) % n])
+        .filter(|p| p.walls > 0)
+        .flat_map(|p| p.support.iter().copied())
+        .filter(|q| {
+            metrics::dist(*q, corner) <= reach && turn * la.side(*q) > off && turn * lb.side(*q) > off
+        })
+        .collect();
+    if cand.len() < 8 {
+        return false;
+    }
+    let r0 = fit_circle(&cand).map(|c| c.0.r).unwrap_or(0.1).min(reach);
+    let Some((c, t1, t2)) = fit_fillet(&la, &lb, &cand, r0, NOISE_FLOOR, None) else {
+        return false;
+    };
+    if metrics::dist(t1, corner) > reach || metrics::dist(t2, corner) > reach {
+        return false;
+    }
+    let pts = &prims[i].support;
+    let mut res: Vec<f64> = pts.iter().map(|q| c.arc_dist(t1, t2, *q)).collect();
+    let on = res.iter().filter(|d| **d <= off).count();
+    10 * on >= 7 * pts.len() && 1.4826 * mad(&mut res) <= line_sigma(&li, pts).max(NOISE_FLOOR)
 }
 
 /// The long walls among `prims` (`lens` their lengths along the outline): lines at least
@@ -2589,5 +2659,88 @@ mod tests {
         let wall = &pts[..50];
         let (two, clean) = (spread_sigma(&line, wall), clean_sigma(&line, wall));
         assert!(clean > 0.75 * two && clean <= two, "{clean} {two}");
+    }
+
+    /// 5 mm corner-s414: a 0.23 m chord of a 0.34 m fillet, bent by 1.1 cm, too little for its own
+    /// points to show it at that noise, stood as a wall between the two walls of the corner, with
+    /// a sharp corner at each end. The fillet tangent to the two walls passes through its points:
+    /// it is a part of that fillet. A chamfer (a straight wall across the corner) is not.
+    #[test]
+    fn a_chord_of_a_rounded_corner_is_no_wall() {
+        let (c, r) = ([1.65, 1.65], 0.35);
+        let arc = |from: f64, to: f64| on_circle(c, r, from, to, ((to - from) / 5.0) as usize + 1);
+        let build_case = |chamfer: bool| {
+            // the corner's outline: along the fillet, or along the chamfer from (2, 1.65) to (1.65, 2)
+            let turn: Vec<[f64; 2]> = if chamfer {
+                (0..=8)
+                    .map(|k| [2.0 - 0.35 * k as f64 / 8.0, 1.65 + 0.35 * k as f64 / 8.0])
+                    .collect()
+            } else {
+                arc(0.0, 90.0)
+            };
+            let mut corners = vec![[0.0, 0.0], [2.0, 0.0]];
+            corners.extend(turn.iter().copied());
+            corners.push([0.0, 2.0]);
+            let (l, st) = outline_of(&corners);
+            let (top, last) = (corners.len() - 2, corners.len() - 1);
+            // pieces: bottom, right wall, the turn in three (the middle one long), top, left
+            let (t1, t2) = if chamfer { (2 + 2, 2 + 6) } else { (2 + 6, 2 + 14) };
+            let turn_piece = |from: usize, to: usize, n: usize| {
+                let pts: Vec<[f64; 2]> = if chamfer {
+                    let (a, b) = (corners[from], corners[to]);
+                    (0..n)
+                        .map(|k| {
+                            let t = (k as f64 + 0.5) / n as f64;
+                            let e = jitter(k) / std::f64::consts::SQRT_2;
+                            [a[0] + t * (b[0] - a[0]) - e, a[1] + t * (b[1] - a[1]) - e]
+                        })
+                        .collect()
+                } else {
+                    let (fa, ta) = (5.0 * (from - 2) as f64, 5.0 * (to - 2) as f64);
+                    on_circle(c, r, fa, ta, n)
+                        .iter()
+                        .enumerate()
+                        .map(|(k, q)| {
+                            let e = 1.0 + jitter(k) / r;
+                            [c[0] + (q[0] - c[0]) * e, c[1] + (q[1] - c[1]) * e]
+                        })
+                        .collect()
+                };
+                let (line, _) = fit_line(&pts, None).unwrap();
+                Prim {
+                    s: st[from],
+                    len: st[to] - st[from],
+                    geom: Geom::Line(line),
+                    walls: pts.len(),
+                    seen: pts.len(),
+                    support: pts,
+                    fillet: false,
+                }
+            };
+            let prims = vec![
+                wall_piece(st[0], st[1] - st[0], [0.0, 0.0], [2.0, 0.0], 500, 0.0),
+                wall_piece(st[1], st[2] - st[1], [2.0, 0.0], [2.0, 1.65], 410, 0.0),
+                turn_piece(2, t1, 45),
+                turn_piece(t1, t2, 60),
+                turn_piece(t2, top, 30),
+                wall_piece(st[top], st[last] - st[top], [1.65, 2.0], [0.0, 2.0], 410, 0.0),
+                wall_piece(st[last], l.len() - st[last], [0.0, 2.0], [0.0, 0.0], 500, 0.0),
+            ];
+            let walls: Vec<[f64; 2]> = prims.iter().flat_map(|p| p.support.iter().copied()).collect();
+            (corners_pass(prims, &l, &walls, 0.02, 1.0), walls)
+        };
+        let (rounded, _) = build_case(false);
+        let fillets: Vec<&Prim> = rounded.iter().filter(|p| p.fillet).collect();
+        assert_eq!(fillets.len(), 1, "{rounded:?}");
+        let Geom::Arc(fc, _) = fillets[0].geom else {
+            panic!("a fillet is an arc")
+        };
+        assert!(
+            (fc.r - r).abs() < 0.01 && metrics::dist(fc.c, c) < 0.015,
+            "{fc:?}"
+        );
+        let (chamfered, _) = build_case(true);
+        assert!(chamfered.iter().all(|p| !p.fillet), "{chamfered:?}");
+        assert_eq!(chamfered.len(), 5, "{chamfered:?}");
     }
 }
