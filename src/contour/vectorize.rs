@@ -471,14 +471,21 @@ fn merge_consistent(prims: &mut Vec<Prim>, l: &[[f64; 2]], max_r: f64) {
                 // the wall's line; it is the wall's continuation when none of them lies beyond it
                 // (straight-s66: 13 points on 1.2 m, 5 of them on the line, the piece's own line
                 // turned by 2.6° and its corner 3.9 cm off).
-                let fits = |p: &Prim, other: &Prim| {
-                    let share = share_within(&line, &p.support, band);
+                // A part's points on the line of the wall across its far end (the corner's points of
+                // that wall) are not the part's to fit: a far wall's last clump of 19 points took 10
+                // of the end wall's, 2-3 cm in front of its line, held 66 % on the joined line, and
+                // the wall stayed in two with an arc to a clump of clutter between them (60k 5 mm
+                // cross-s528, 12.1 cm).
+                let fits = |p: &Prim, other: &Prim, across: &Prim| {
+                    let own = off_wall_across(p, across);
+                    let share = share_within(&line, &own, band);
                     share >= 0.7
                         || (share >= THIN_ON_LINE
                             && density(p) < THIN_STRETCH * density(other)
-                            && p.support.iter().all(|q| inner_sign * line.side(*q) >= -band))
+                            && own.iter().all(|q| inner_sign * line.side(*q) >= -band))
                 };
-                if !fits(a, b) || !fits(b, a) || curved(&line, &both, max_r) {
+                let (before, after) = (&prims[(i + n - 1) % n], &prims[(j + 1) % n]);
+                if !fits(a, b, before) || !fits(b, a, after) || curved(&line, &both, max_r) {
                     continue;
                 }
                 // A notch is something in front of the wall (a cable, a bracket, a shadow the floor
@@ -534,6 +541,31 @@ fn merge_consistent(prims: &mut Vec<Prim>, l: &[[f64; 2]], max_r: f64) {
             refit_one(&mut prims[0], l);
             changed = true;
         }
+    }
+}
+
+/// The wall points of `p` off the line of `across`, a neighbouring line of at least
+/// [`MIN_SUPPORT`] wall points meeting it at ≥ 45° (the wall across its far end, whose corner
+/// points it may hold), beyond that line's noise band; all of them when `across` is no such line
+/// or fewer than [`MIN_SUPPORT`] would be left.
+fn off_wall_across(p: &Prim, across: &Prim) -> Vec<[f64; 2]> {
+    let (Geom::Line(lp), Geom::Line(lx)) = (p.geom, across.geom) else {
+        return p.support.clone();
+    };
+    if across.walls < MIN_SUPPORT || cross(lp.d, lx.d).abs() < ACROSS_SIN {
+        return p.support.clone();
+    }
+    let band = wall_band(line_sigma(&lx, &across.support));
+    let own: Vec<[f64; 2]> = p
+        .support
+        .iter()
+        .copied()
+        .filter(|q| lx.side(*q).abs() > band)
+        .collect();
+    if own.len() < MIN_SUPPORT {
+        p.support.clone()
+    } else {
+        own
     }
 }
 
@@ -2742,5 +2774,40 @@ mod tests {
         let (chamfered, _) = build_case(true);
         assert!(chamfered.iter().all(|p| !p.fillet), "{chamfered:?}");
         assert_eq!(chamfered.len(), 5, "{chamfered:?}");
+    }
+
+    /// 60k 5 mm cross-s528: a far wall's last clump (19 points, on the wall's line) held 10 points of
+    /// the end wall across its far end, 2-3 cm in front of its line at the corner; with 66 % of
+    /// its points on the line through both parts it did not join the wall's other part across a
+    /// clump of clutter, and the wall came out as two lines and an arc, 12.1 cm off. Points on the
+    /// line of the wall across are not the part's own; the same points elsewhere in front are.
+    #[test]
+    fn a_corner_of_the_wall_across_does_not_keep_a_part_apart() {
+        let corners = [[0.0, 0.0], [3.0, 0.0], [3.0, 1.5], [0.0, 1.5]];
+        let (l, st) = outline_of(&corners);
+        let (a_end, b_end) = (st[1] + 30, st[1] + 45);
+        let make = |extra_y: f64| -> Vec<Prim> {
+            let mut a = wall_piece(st[1], a_end - st[1], [3.0, 0.0], [3.0, 0.6], 19, 0.0);
+            a.support
+                .extend((0..10).map(|k| [2.97 + 0.001 * k as f64, extra_y + jitter(k)]));
+            a.walls = a.support.len();
+            a.seen = a.walls;
+            vec![
+                wall_piece(st[0], st[1] - st[0], [0.0, 0.0], [3.0, 0.0], 750, 0.0),
+                a,
+                wall_piece(a_end, b_end - a_end, [2.95, 0.6], [2.95, 0.9], 18, 0.0),
+                wall_piece(b_end, st[2] - b_end, [3.0, 0.9], [3.0, 1.5], 100, 0.0),
+                wall_piece(st[2], st[3] - st[2], [3.0, 1.5], [0.0, 1.5], 750, 0.0),
+                wall_piece(st[3], l.len() - st[3], [0.0, 1.5], [0.0, 0.0], 375, 0.0),
+            ]
+        };
+        let mut at_corner = make(0.0);
+        merge_consistent(&mut at_corner, &l, 1.0);
+        assert_eq!(at_corner.len(), 4, "one wall");
+        let joined = at_corner.iter().find(|p| p.s == st[1]).expect("the joined wall");
+        assert_eq!(joined.len, st[2] - st[1]);
+        let mut mid_wall = make(0.3);
+        merge_consistent(&mut mid_wall, &l, 1.0);
+        assert_eq!(mid_wall.len(), 6, "in front of the part");
     }
 }
