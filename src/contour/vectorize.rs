@@ -2637,6 +2637,23 @@ mod tests {
         );
     }
 
+    /// The pieces of the 3 × 1.5 m rectangle `l` (corners at `st`, as [`outline_of`] gives them),
+    /// its right wall given in three `parts`, the other walls seen at 250 points per metre.
+    fn framed_right_wall(l: &[[f64; 2]], st: &[usize], parts: [Prim; 3]) -> Vec<Prim> {
+        let mut prims = vec![wall_piece(st[0], st[1] - st[0], [0.0, 0.0], [3.0, 0.0], 750, 0.0)];
+        prims.extend(parts);
+        prims.push(wall_piece(st[2], st[3] - st[2], [3.0, 1.5], [0.0, 1.5], 750, 0.0));
+        prims.push(wall_piece(
+            st[3],
+            l.len() - st[3],
+            [0.0, 1.5],
+            [0.0, 0.0],
+            375,
+            0.0,
+        ));
+        prims
+    }
+
     /// 5 mm tee-s424: an arm's end wall, well scanned in its middle, between a clump at the end of
     /// the long wall beside it and the end wall's far part; a line through those two passed 5 cm in
     /// front of the wall, and the notch rule skipped the wall between them as if it were a cable.
@@ -2647,14 +2664,15 @@ mod tests {
         let (l, st) = outline_of(&corners);
         let (a_end, b_end) = (st[1] + 15, st[1] + 45);
         let make = |middle_x: f64| -> Vec<Prim> {
-            vec![
-                wall_piece(st[0], st[1] - st[0], [0.0, 0.0], [3.0, 0.0], 750, 0.0),
-                wall_piece(st[1], a_end - st[1], [2.95, 0.0], [2.95, 0.3], 40, 0.0),
-                wall_piece(a_end, b_end - a_end, [middle_x, 0.3], [middle_x, 0.9], 150, 0.0),
-                wall_piece(b_end, st[2] - b_end, [2.95, 0.9], [2.95, 1.5], 80, 0.0),
-                wall_piece(st[2], st[3] - st[2], [3.0, 1.5], [0.0, 1.5], 750, 0.0),
-                wall_piece(st[3], l.len() - st[3], [0.0, 1.5], [0.0, 0.0], 375, 0.0),
-            ]
+            framed_right_wall(
+                &l,
+                &st,
+                [
+                    wall_piece(st[1], a_end - st[1], [2.95, 0.0], [2.95, 0.3], 40, 0.0),
+                    wall_piece(a_end, b_end - a_end, [middle_x, 0.3], [middle_x, 0.9], 150, 0.0),
+                    wall_piece(b_end, st[2] - b_end, [2.95, 0.9], [2.95, 1.5], 80, 0.0),
+                ],
+            )
         };
         let mut behind = make(3.0);
         merge_consistent(&mut behind, &l, 1.0);
@@ -2792,14 +2810,15 @@ mod tests {
                 .extend((0..10).map(|k| [2.97 + 0.001 * k as f64, extra_y + jitter(k)]));
             a.walls = a.support.len();
             a.seen = a.walls;
-            vec![
-                wall_piece(st[0], st[1] - st[0], [0.0, 0.0], [3.0, 0.0], 750, 0.0),
-                a,
-                wall_piece(a_end, b_end - a_end, [2.95, 0.6], [2.95, 0.9], 18, 0.0),
-                wall_piece(b_end, st[2] - b_end, [3.0, 0.9], [3.0, 1.5], 100, 0.0),
-                wall_piece(st[2], st[3] - st[2], [3.0, 1.5], [0.0, 1.5], 750, 0.0),
-                wall_piece(st[3], l.len() - st[3], [0.0, 1.5], [0.0, 0.0], 375, 0.0),
-            ]
+            framed_right_wall(
+                &l,
+                &st,
+                [
+                    a,
+                    wall_piece(a_end, b_end - a_end, [2.95, 0.6], [2.95, 0.9], 18, 0.0),
+                    wall_piece(b_end, st[2] - b_end, [3.0, 0.9], [3.0, 1.5], 100, 0.0),
+                ],
+            )
         };
         let mut at_corner = make(0.0);
         merge_consistent(&mut at_corner, &l, 1.0);
