@@ -813,15 +813,20 @@ fn rough_len(p: &Prim, l: &[[f64; 2]]) -> f64 {
 /// noise of a wall, unlike [`line_sigma`] not widened when the line sits off the wall's points
 /// (pulled in by bracket clumps on one side of it).
 fn spread_sigma(line: &Line, pts: &[[f64; 2]]) -> f64 {
+    1.4826 * mad(&mut about_median(line, pts))
+}
+
+/// The distances of `pts` from `line` less their median (none for no points).
+fn about_median(line: &Line, pts: &[[f64; 2]]) -> Vec<f64> {
     let mut d: Vec<f64> = pts.iter().map(|p| line.side(*p)).collect();
     if d.is_empty() {
-        return 0.0;
+        return d;
     }
     let m = super::grid::quantile(&mut d, 0.5);
     for x in d.iter_mut() {
         *x -= m;
     }
-    1.4826 * mad(&mut d)
+    d
 }
 
 /// Robust standard deviation of the support's distances from a line.
@@ -957,12 +962,7 @@ fn corner_band(tol: f64, la: &Line, sa: &[[f64; 2]], lb: &Line, sb: &[[f64; 2]])
 /// sweep, and the corner was drawn sharp, 8.6 cm off), clutter on the chamber's side. Both sides
 /// need [`MIN_SUPPORT`] points, else it is [`spread_sigma`].
 fn clean_sigma(line: &Line, pts: &[[f64; 2]]) -> f64 {
-    let mut d: Vec<f64> = pts.iter().map(|p| line.side(*p)).collect();
-    if d.is_empty() {
-        return 0.0;
-    }
-    let m = super::grid::quantile(&mut d, 0.5);
-    let (mut lo, mut hi): (Vec<f64>, Vec<f64>) = d.iter().map(|x| x - m).partition(|x| *x < 0.0);
+    let (mut lo, mut hi): (Vec<f64>, Vec<f64>) = about_median(line, pts).into_iter().partition(|x| *x < 0.0);
     if lo.len() < MIN_SUPPORT || hi.len() < MIN_SUPPORT {
         return spread_sigma(line, pts);
     }
@@ -1152,16 +1152,9 @@ fn corners_pass(prims: Vec<Prim>, l: &[[f64; 2]], walls: &[[f64; 2]], tol: f64, 
             continue;
         };
         let turn = if cross(la.d, lb.d) > 0.0 { 1.0 } else { -1.0 };
-        // How far from the corner its shape may reach: most of the way to the far end of either
-        // wall (a wall shortened by a notch beyond the corner still bounds its fillet by where it
-        // ends, not by its own length, which the fillet's tangent stretch is not part of).
-        let far_a = metrics::dist(l[prims[a].s % l.len()], corner);
-        let far_b = metrics::dist(l[(prims[b].s + prims[b].len) % l.len()], corner);
-        let reach = (0.9 * far_a.min(far_b)).min(0.8);
+        let reach = corner_reach(&prims, l, a, b, corner);
         let off = corner_band(tol, &la, &prims[a].support, &lb, &prims[b].support);
-        let inside_turn = |q: &[f64; 2]| {
-            metrics::dist(*q, corner) <= reach && turn * la.side(*q) > off && turn * lb.side(*q) > off
-        };
+        let inside_turn = in_turn(la, lb, corner, turn, off, reach);
         let mut cand: Vec<[f64; 2]> = std::iter::once(a)
             .chain(shorts.iter().copied())
             .chain(std::iter::once(b))
@@ -1286,6 +1279,32 @@ fn corners_pass(prims: Vec<Prim>, l: &[[f64; 2]], walls: &[[f64; 2]], tol: f64, 
     out
 }
 
+/// How far from `corner` (where long walls `a` and `b` meet) the corner's shape may reach: most
+/// of the way to the far end of either wall, at most 0.8 m (a wall shortened by a notch beyond the
+/// corner still bounds its fillet by where it ends, not by its own length, which the fillet's
+/// tangent stretch is not part of).
+fn corner_reach(prims: &[Prim], l: &[[f64; 2]], a: usize, b: usize, corner: [f64; 2]) -> f64 {
+    let far_a = metrics::dist(l[prims[a].s % l.len()], corner);
+    let far_b = metrics::dist(l[(prims[b].s + prims[b].len) % l.len()], corner);
+    (0.9 * far_a.min(far_b)).min(0.8)
+}
+
+/// Whether a wall point lies inside the turn from `la` to `lb` at `corner` (`turn` +1 to the left,
+/// −1 to the right): within `reach` of the corner and farther than `off` from both lines on the
+/// turn's side, where a rounded corner leaves its points.
+fn in_turn(
+    la: Line,
+    lb: Line,
+    corner: [f64; 2],
+    turn: f64,
+    off: f64,
+    reach: f64,
+) -> impl Fn(&[f64; 2]) -> bool + Copy {
+    move |q: &[f64; 2]| {
+        metrics::dist(*q, corner) <= reach && turn * la.side(*q) > off && turn * lb.side(*q) > off
+    }
+}
+
 /// Longest long wall that may be a chord of a rounded corner between its two neighbours
 /// ([`corners_pass`], [`chord_of_fillet`]).
 const CHORD_LEN: f64 = 3.0 * LONG;
@@ -1307,18 +1326,14 @@ fn chord_of_fillet(prims: &[Prim], l: &[[f64; 2]], (a, i, b): (usize, usize, usi
     if cross(la.d, li.d) * turn <= 0.0 || cross(li.d, lb.d) * turn <= 0.0 {
         return false;
     }
-    let far_a = metrics::dist(l[prims[a].s % l.len()], corner);
-    let far_b = metrics::dist(l[(prims[b].s + prims[b].len) % l.len()], corner);
-    let reach = (0.9 * far_a.min(far_b)).min(0.8);
+    let reach = corner_reach(prims, l, a, b, corner);
     let off = corner_band(tol, &la, &prims[a].support, &lb, &prims[b].support);
     let n = prims.len();
     let cand: Vec<[f64; 2]> = (0..=(b + n - a) % n)
         .map(|k| &prims[(a + k) % n])
         .filter(|p| p.walls > 0)
         .flat_map(|p| p.support.iter().copied())
-        .filter(|q| {
-            metrics::dist(*q, corner) <= reach && turn * la.side(*q) > off && turn * lb.side(*q) > off
-        })
+        .filter(in_turn(la, lb, corner, turn, off, reach))
         .collect();
     if cand.len() < 8 {
         return false;
@@ -2348,15 +2363,6 @@ mod tests {
     /// chords of a rounded end between two parallel walls are not.
     #[test]
     fn a_step_in_fragments_between_parallel_walls_is_one_wall() {
-        let along = |a: [f64; 2], b: [f64; 2], step: f64| -> Vec<[f64; 2]> {
-            let n = (metrics::dist(a, b) / step).round() as usize;
-            (0..n)
-                .map(|k| {
-                    let t = k as f64 / n as f64;
-                    [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])]
-                })
-                .collect()
-        };
         let corners = [
             [-1.0, 0.0],
             [0.0, 0.0],
@@ -2365,13 +2371,7 @@ mod tests {
             [1.0, 2.0],
             [-1.0, 2.0],
         ];
-        let mut l = Vec::new();
-        let mut starts = Vec::new();
-        for k in 0..corners.len() {
-            starts.push(l.len());
-            l.extend(along(corners[k], corners[(k + 1) % corners.len()], 0.02));
-        }
-        starts.push(l.len());
+        let (mut l, starts) = outline_of(&corners);
         // B's outline zigzags by a centimetre into the chamber
         for (k, q) in l.iter_mut().enumerate().take(starts[2]).skip(starts[1] + 1) {
             q[0] -= if k % 2 == 0 { 0.01 } else { 0.0 };
