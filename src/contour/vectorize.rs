@@ -1499,12 +1499,30 @@ fn join_one_step(prims: &mut Vec<Prim>, l: &[[f64; 2]], lens: &[f64], long: &[bo
         p.len = len;
         p.seen = seen;
         p.support = pts;
-        p.geom = Geom::Line(line);
+        p.geom = Geom::Line(along_run(line, l, p.s, p.len));
         p.fillet = false;
         refit_one(p, l);
         return true;
     }
     false
+}
+
+/// `line` with its direction along the outline from vertex `s` over `len` vertices: the pieces'
+/// lines point the way the outline runs, which the corners' turn and the tangent points' order
+/// read. A line grown from another piece keeps that piece's direction, and a short seed piece's
+/// line may point against the run (60k cross-s643 at 3 mm: a wall after a rounded reflex corner,
+/// grown from a 4 cm piece nearly across it, made the corner a convex one, drawn sharp 10.5 cm
+/// off).
+fn along_run(line: Line, l: &[[f64; 2]], s: usize, len: usize) -> Line {
+    let run = sub(l[(s + len) % l.len()], l[s % l.len()]);
+    if dot(line.d, run) < 0.0 {
+        Line {
+            p: line.p,
+            d: [-line.d[0], -line.d[1]],
+        }
+    } else {
+        line
+    }
 }
 
 /// Whether the scan saw both walls run on to their sharp intersection `corner` behind a fillet
@@ -2426,6 +2444,11 @@ mod tests {
         for k in 2..corners.len() {
             prims.push(piece(starts[k], starts[k + 1] - starts[k], 0.0));
         }
+        // the piece with the most wall points, where the join starts, has its line pointing back
+        // against the outline (a short piece's fit can: 60k cross-s643)
+        if let Geom::Line(ref mut seed) = prims[4].geom {
+            seed.d = [-seed.d[0], -seed.d[1]];
+        }
         let lens: Vec<f64> = prims.iter().map(|p| rough_len(p, &l)).collect();
         assert!(lens[1..5].iter().all(|x| *x < LONG), "{lens:?}");
         assert!(parallel_walls(&prims, 0, 5));
@@ -2443,6 +2466,9 @@ mod tests {
             "{:?}",
             line.d
         );
+        // ... and the joined wall's line points the way the outline runs (up the step), which
+        // the corners' turn reads
+        assert!(line.d[1] > 0.0, "{:?}", line.d);
         assert!(line.side([0.0, 0.3]).abs() < 0.002);
         // four chords of a 0.3 m half circle in B's place (a rounded turn, not a straight wall)
         // stay as they are
