@@ -1166,9 +1166,14 @@ fn corners_pass(prims: Vec<Prim>, l: &[[f64; 2]], walls: &[[f64; 2]], tol: f64, 
         // circle does not enter: the outline takes a chord across it, and the wall points of the
         // turn's middle, farther than the fit band from the chord, support no piece. They are
         // looked for among all the wall points (1M cross-s18: 0 candidates from the pieces,
-        // a 0.16 m fillet drawn sharp, 6.1 cm off).
-        if turn < 0.0 && cand.len() < 8 {
-            cand = fit_points(walls).copied().filter(inside_turn).collect();
+        // a 0.16 m fillet drawn sharp, 6.1 cm off), and not only when the pieces hold none: a
+        // chord holding a clump of them fits the fillet to that clump (sweeps of 2,120 wells:
+        // Hausdorff smaller on 16 wells by up to 0.38 cm, larger on 3 by at most 0.02 cm).
+        if turn < 0.0 {
+            let all: Vec<[f64; 2]> = fit_points(walls).copied().filter(inside_turn).collect();
+            if all.len() > cand.len() {
+                cand = all;
+            }
         }
         let s0 = shorts.first().map(|i| prims[*i].s).unwrap_or(prims[b].s);
         let len0: usize = shorts.iter().map(|i| prims[*i].len).sum();
@@ -2854,5 +2859,73 @@ mod tests {
         let mut mid_wall = make(0.3);
         merge_consistent(&mut mid_wall, &l, 1.0);
         assert_eq!(mid_wall.len(), 6, "in front of the part");
+    }
+
+    /// A rounded reflex corner whose fillet the outline cuts by a chord holding a clump of the
+    /// fillet's wall points (a stretch of 17° of its 90°), the rest in no piece: fitted to the
+    /// pieces' points, the 0.2 m fillet came out 0.34 m. All the wall points in the turn are the
+    /// fillet's evidence.
+    #[test]
+    fn a_reflex_fillet_is_fitted_to_all_wall_points_in_its_turn() {
+        let (c, r) = ([1.7, 1.2], 0.2);
+        let corners = [
+            [0.0, 0.0],
+            [3.0, 0.0],
+            [3.0, 1.0],
+            [1.7, 1.0],
+            [1.5, 1.2],
+            [1.5, 2.0],
+            [0.0, 2.0],
+        ];
+        let (l, st) = outline_of(&corners);
+        let side = |k: usize, n: usize| {
+            let to = st.get(k + 1).copied().filter(|&e| e < l.len()).unwrap_or(l.len());
+            wall_piece(
+                st[k],
+                to - st[k],
+                corners[k],
+                corners[(k + 1) % corners.len()],
+                n,
+                0.0,
+            )
+        };
+        let arc: Vec<[f64; 2]> = on_circle(c, r, 180.0, 270.0, 60)
+            .into_iter()
+            .enumerate()
+            .map(|(k, q)| {
+                let e = jitter(k);
+                [q[0] + e * (q[0] - c[0]) / r, q[1] + e * (q[1] - c[1]) / r]
+            })
+            .collect();
+        // the chord piece holds 12 points of the fillet's middle stretch (222°-240°)
+        let mut chord = side(3, 2);
+        chord.support = arc[28..40].to_vec();
+        chord.walls = chord.support.len();
+        chord.seen = chord.walls;
+        let prims = vec![
+            side(0, 750),
+            side(1, 250),
+            side(2, 325),
+            chord,
+            side(4, 200),
+            side(5, 375),
+            side(6, 500),
+        ];
+        let walls: Vec<[f64; 2]> = prims
+            .iter()
+            .flat_map(|p| p.support.iter().copied())
+            .chain(arc.iter().copied())
+            .collect();
+        let out = corners_pass(prims, &l, &walls, 0.02, 1.0);
+        let fillets: Vec<Circle> = out
+            .iter()
+            .filter_map(|p| match p.geom {
+                Geom::Arc(fc, _) if p.fillet => Some(fc),
+                _ => None,
+            })
+            .collect();
+        assert_eq!(fillets.len(), 1, "{out:?}");
+        let f = fillets[0];
+        assert!((f.r - r).abs() < 0.005 && metrics::dist(f.c, c) < 0.005, "{f:?}");
     }
 }
