@@ -1080,22 +1080,36 @@ fn corners_pass(prims: Vec<Prim>, l: &[[f64; 2]], walls: &[[f64; 2]], tol: f64, 
             let i = longs[k];
             m > 3
                 && lens[i] < 4.0 * LONG
-                && [longs[(k + m - 1) % m], longs[(k + 1) % m]].iter().any(|&j| {
-                    let Geom::Line(lj) = prims[j].geom else {
+                && [
+                    (longs[(k + m - 1) % m], longs[(k + 1) % m]),
+                    (longs[(k + 1) % m], longs[(k + m - 1) % m]),
+                ]
+                .iter()
+                .any(|&(j, across)| {
+                    let (Geom::Line(lj), Geom::Line(la)) = (prims[j].geom, prims[across].geom) else {
                         return false;
                     };
                     let band = wall_band(line_sigma(&lj, &prims[j].support));
                     let depth = |q: &[f64; 2]| inner_sign * lj.side(*q);
+                    // The piece's wall points on the line of the long wall at its other end, and
+                    // its outline on or beyond that line, are that wall's corner, not clutter in
+                    // front of `j` (60k straight-s614 at 3 mm: a wall's last 0.3 m before an
+                    // unseen corner, a clump 1 cm in front of it and 10 points of the wall across
+                    // 5.5 cm in front of it, was a wall of its own, and the corner was cut by a
+                    // chord, 5.4 cm off).
+                    let across_band = wall_band(line_sigma(&la, &prims[across].support));
                     let thin = (prims[i].walls as f64 / lens[i].max(1e-9))
                         < THIN_STRETCH * prims[j].walls as f64 / lens[j].max(1e-9);
                     lens[j] > lens[i]
                         && (lens[i] < 2.0 * LONG || thin)
                         && piece_points(l, prims[i].s, prims[i].len)
                             .iter()
+                            .filter(|q| inner_sign * la.side(**q) > tol)
                             .all(|q| (-tol..=CLUTTER_DEPTH).contains(&depth(q)))
                         && prims[i]
                             .support
                             .iter()
+                            .filter(|q| la.side(**q).abs() > across_band)
                             .all(|q| (-band..=CLUTTER_DEPTH).contains(&depth(q)))
                 })
         })
@@ -2927,5 +2941,45 @@ mod tests {
         assert_eq!(fillets.len(), 1, "{out:?}");
         let f = fillets[0];
         assert!((f.r - r).abs() < 0.005 && metrics::dist(f.c, c) < 0.005, "{f:?}");
+    }
+
+    /// 60k straight-s614 at 3 mm: a wall's last 0.3 m before an unseen corner, with clutter 1 cm in
+    /// front of it and a few points of the wall across at its end (up to 5.5 cm in front of the
+    /// wall), its line 12° off the wall's and its outline a chord reaching the wall across 5 cm in
+    /// front of the corner. Its points on the wall across are that wall's; the rest is clutter in
+    /// front of the wall, and the corner is sharp where the walls meet.
+    #[test]
+    fn a_thin_part_ending_on_the_wall_across_is_its_wall() {
+        let corners = [[0.0, 0.0], [3.0, 0.0], [3.0, 1.2], [2.95, 1.5], [0.0, 1.5]];
+        let (l, st) = outline_of(&corners);
+        let mut part = wall_piece(st[2], st[3] - st[2], [2.99, 1.22], [2.99, 1.4], 15, 0.0);
+        part.support
+            .extend(wall_piece(0, 1, [2.975, 1.5], [2.945, 1.5], 10, 0.0).support);
+        part.walls = part.support.len();
+        part.seen = part.walls;
+        let t = 12f64.to_radians();
+        part.geom = Geom::Line(Line {
+            p: [2.97, 1.35],
+            d: [-t.sin(), t.cos()],
+        });
+        let prims = vec![
+            wall_piece(st[0], st[1] - st[0], [0.0, 0.0], [3.0, 0.0], 750, 0.0),
+            wall_piece(st[1], st[2] - st[1], [3.0, 0.0], [3.0, 1.2], 300, 0.0),
+            part,
+            wall_piece(st[3], st[4] - st[3], [2.95, 1.5], [0.0, 1.5], 735, 0.0),
+            wall_piece(st[4], l.len() - st[4], [0.0, 1.5], [0.0, 0.0], 375, 0.0),
+        ];
+        let walls: Vec<[f64; 2]> = prims.iter().flat_map(|p| p.support.iter().copied()).collect();
+        let mut out = corners_pass(prims, &l, &walls, 0.02, 1.0);
+        let segs = build(&mut out, &l, &walls, 0.02).expect("a closed outline");
+        let corner = segs
+            .iter()
+            .map(|s| s.start())
+            .min_by(|a, b| metrics::dist(*a, [3.0, 1.5]).total_cmp(&metrics::dist(*b, [3.0, 1.5])))
+            .unwrap();
+        assert!(
+            metrics::dist(corner, [3.0, 1.5]) < 0.005,
+            "{corner:?} in {segs:?}"
+        );
     }
 }
