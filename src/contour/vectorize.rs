@@ -2668,18 +2668,21 @@ mod tests {
             wall_piece(st[3], st[5] - st[3], [2.55, 1.0], [0.0, 1.0], 640, 0.0),
             wall_piece(st[5], l.len() - st[5], [0.0, 1.0], [0.0, 0.0], 250, 0.0),
         ];
+        assert_sharp_corner(prims, &l, [3.0, 1.0]);
+    }
+
+    /// Runs the corner pass and the build over `prims` (their wall points as all the wall
+    /// points) and asserts that the outline has a vertex within 5 mm of `at`.
+    fn assert_sharp_corner(prims: Vec<Prim>, l: &[[f64; 2]], at: [f64; 2]) {
         let walls: Vec<[f64; 2]> = prims.iter().flat_map(|p| p.support.iter().copied()).collect();
-        let mut out = corners_pass(prims, &l, &walls, 0.02, 1.0);
-        let segs = build(&mut out, &l, &walls, 0.02).expect("a closed outline");
+        let mut out = corners_pass(prims, l, &walls, 0.02, 1.0);
+        let segs = build(&mut out, l, &walls, 0.02).expect("a closed outline");
         let corner = segs
             .iter()
             .map(|s| s.start())
-            .min_by(|a, b| metrics::dist(*a, [3.0, 1.0]).total_cmp(&metrics::dist(*b, [3.0, 1.0])))
+            .min_by(|a, b| metrics::dist(*a, at).total_cmp(&metrics::dist(*b, at)))
             .unwrap();
-        assert!(
-            metrics::dist(corner, [3.0, 1.0]) < 0.005,
-            "{corner:?} in {segs:?}"
-        );
+        assert!(metrics::dist(corner, at) < 0.005, "{corner:?} in {segs:?}");
     }
 
     /// The pieces of the 3 × 1.5 m rectangle `l` (corners at `st`, as [`outline_of`] gives them),
@@ -2969,17 +2972,6 @@ mod tests {
             wall_piece(st[3], st[4] - st[3], [2.95, 1.5], [0.0, 1.5], 735, 0.0),
             wall_piece(st[4], l.len() - st[4], [0.0, 1.5], [0.0, 0.0], 375, 0.0),
         ];
-        let walls: Vec<[f64; 2]> = prims.iter().flat_map(|p| p.support.iter().copied()).collect();
-        let mut out = corners_pass(prims, &l, &walls, 0.02, 1.0);
-        let segs = build(&mut out, &l, &walls, 0.02).expect("a closed outline");
-        let corner = segs
-            .iter()
-            .map(|s| s.start())
-            .min_by(|a, b| metrics::dist(*a, [3.0, 1.5]).total_cmp(&metrics::dist(*b, [3.0, 1.5])))
-            .unwrap();
-        assert!(
-            metrics::dist(corner, [3.0, 1.5]) < 0.005,
-            "{corner:?} in {segs:?}"
-        );
+        assert_sharp_corner(prims, &l, [3.0, 1.5]);
     }
 }
