@@ -555,18 +555,19 @@ fn off_wall_across(p: &Prim, across: &Prim) -> Vec<[f64; 2]> {
     if across.walls < MIN_SUPPORT || cross(lp.d, lx.d).abs() < ACROSS_SIN {
         return p.support.clone();
     }
-    let band = wall_band(line_sigma(&lx, &across.support));
-    let own: Vec<[f64; 2]> = p
-        .support
-        .iter()
-        .copied()
-        .filter(|q| lx.side(*q).abs() > band)
-        .collect();
+    let own: Vec<[f64; 2]> = off_band_of(lx, across, &p.support).copied().collect();
     if own.len() < MIN_SUPPORT {
         p.support.clone()
     } else {
         own
     }
+}
+
+/// The points of `pts` farther from `line`, the line of piece `of`, than the noise band of its
+/// wall points.
+fn off_band_of<'a>(line: Line, of: &Prim, pts: &'a [[f64; 2]]) -> impl Iterator<Item = &'a [f64; 2]> {
+    let band = wall_band(line_sigma(&line, &of.support));
+    pts.iter().filter(move |q| line.side(**q).abs() > band)
 }
 
 /// A notch in a wall (pieces between two parts of one wall) is at most this many pieces and this
@@ -1097,7 +1098,6 @@ fn corners_pass(prims: Vec<Prim>, l: &[[f64; 2]], walls: &[[f64; 2]], tol: f64, 
                     // unseen corner, a clump 1 cm in front of it and 10 points of the wall across
                     // 5.5 cm in front of it, was a wall of its own, and the corner was cut by a
                     // chord, 5.4 cm off).
-                    let across_band = wall_band(line_sigma(&la, &prims[across].support));
                     let thin = (prims[i].walls as f64 / lens[i].max(1e-9))
                         < THIN_STRETCH * prims[j].walls as f64 / lens[j].max(1e-9);
                     lens[j] > lens[i]
@@ -1106,10 +1106,7 @@ fn corners_pass(prims: Vec<Prim>, l: &[[f64; 2]], walls: &[[f64; 2]], tol: f64, 
                             .iter()
                             .filter(|q| inner_sign * la.side(**q) > tol)
                             .all(|q| (-tol..=CLUTTER_DEPTH).contains(&depth(q)))
-                        && prims[i]
-                            .support
-                            .iter()
-                            .filter(|q| la.side(**q).abs() > across_band)
+                        && off_band_of(la, &prims[across], &prims[i].support)
                             .all(|q| (-band..=CLUTTER_DEPTH).contains(&depth(q)))
                 })
         })
@@ -1169,13 +1166,7 @@ fn corners_pass(prims: Vec<Prim>, l: &[[f64; 2]], walls: &[[f64; 2]], tol: f64, 
         let reach = corner_reach(&prims, l, a, b, corner);
         let off = corner_band(tol, &la, &prims[a].support, &lb, &prims[b].support);
         let inside_turn = in_turn(la, lb, corner, turn, off, reach);
-        let mut cand: Vec<[f64; 2]> = std::iter::once(a)
-            .chain(shorts.iter().copied())
-            .chain(std::iter::once(b))
-            .filter(|i| prims[*i].walls > 0)
-            .flat_map(|i| prims[i].support.iter().copied())
-            .filter(inside_turn)
-            .collect();
+        let mut cand = turn_points(&prims, a, b, inside_turn);
         // Seen from outside, a rounded reflex corner is a dent in the walls' footprint that the α
         // circle does not enter: the outline takes a chord across it, and the wall points of the
         // turn's middle, farther than the fit band from the chord, support no piece. They are
@@ -1199,7 +1190,7 @@ fn corners_pass(prims: Vec<Prim>, l: &[[f64; 2]], walls: &[[f64; 2]], tol: f64, 
             |(c, t1, t2): &(Circle, [f64; 2], [f64; 2]), q: &[f64; 2]| c.arc_dist(*t1, *t2, *q) <= off;
         let mut scanned = false;
         let fillet = if cand.len() >= 8 {
-            let r0 = fit_circle(&cand).map(|c| c.0.r).unwrap_or(0.1).min(reach);
+            let r0 = start_radius(&cand, reach);
             let on = |f: &(Circle, [f64; 2], [f64; 2])| cand.iter().filter(|q| on_arc(f, q)).count();
             let mut fit = fit_fillet(&la, &lb, &cand, r0, NOISE_FLOOR, None);
             if let Some(p) = fit {
@@ -1270,7 +1261,7 @@ fn corners_pass(prims: Vec<Prim>, l: &[[f64; 2]], walls: &[[f64; 2]], tol: f64, 
             if near.len() < 2 {
                 return None;
             }
-            let r0 = fit_circle(&near).map(|c| c.0.r).unwrap_or(0.1).min(reach);
+            let r0 = start_radius(&near, reach);
             fit_fillet(&la, &lb, &near, r0, NOISE_FLOOR, None).filter(|(c, t1, t2)| {
                 c.r >= 0.01
                     && near.iter().all(|q| c.residual(*q).abs() <= 2.0 * tol)
@@ -1324,6 +1315,24 @@ fn in_turn(
     }
 }
 
+/// The wall points of pieces `a` to `b` (along the outline, both included) inside a corner's
+/// turn (`inside`, from [`in_turn`]).
+fn turn_points(prims: &[Prim], a: usize, b: usize, inside: impl Fn(&[f64; 2]) -> bool) -> Vec<[f64; 2]> {
+    let n = prims.len();
+    (0..=(b + n - a) % n)
+        .map(|k| &prims[(a + k) % n])
+        .filter(|p| p.walls > 0)
+        .flat_map(|p| p.support.iter().copied())
+        .filter(|q| inside(q))
+        .collect()
+}
+
+/// The radius a fillet's fit starts from: the circle through `pts` (0.1 m when there is none), at
+/// most `reach`.
+fn start_radius(pts: &[[f64; 2]], reach: f64) -> f64 {
+    fit_circle(pts).map(|c| c.0.r).unwrap_or(0.1).min(reach)
+}
+
 /// Longest long wall that may be a chord of a rounded corner between its two neighbours
 /// ([`corners_pass`], [`chord_of_fillet`]).
 const CHORD_LEN: f64 = 3.0 * LONG;
@@ -1347,17 +1356,11 @@ fn chord_of_fillet(prims: &[Prim], l: &[[f64; 2]], (a, i, b): (usize, usize, usi
     }
     let reach = corner_reach(prims, l, a, b, corner);
     let off = corner_band(tol, &la, &prims[a].support, &lb, &prims[b].support);
-    let n = prims.len();
-    let cand: Vec<[f64; 2]> = (0..=(b + n - a) % n)
-        .map(|k| &prims[(a + k) % n])
-        .filter(|p| p.walls > 0)
-        .flat_map(|p| p.support.iter().copied())
-        .filter(in_turn(la, lb, corner, turn, off, reach))
-        .collect();
+    let cand = turn_points(prims, a, b, in_turn(la, lb, corner, turn, off, reach));
     if cand.len() < 8 {
         return false;
     }
-    let r0 = fit_circle(&cand).map(|c| c.0.r).unwrap_or(0.1).min(reach);
+    let r0 = start_radius(&cand, reach);
     let Some((c, t1, t2)) = fit_fillet(&la, &lb, &cand, r0, NOISE_FLOOR, None) else {
         return false;
     };
